@@ -1,0 +1,22 @@
+(define (problem realrobot-6x4)
+  (:domain realrobot)
+  (:objects
+    red-cube blue-cube yellow-cube green-cube banana toy-car - item
+    red blue yellow green - color)
+  (:init
+    (in-table-section red-cube red)
+    (in-table-section blue-cube blue)
+    (in-table-section yellow-cube yellow)
+    (in-table-section green-cube green)
+    (in-table-section banana red)
+    (in-table-section toy-car blue)
+    (robot-gripper-empty))
+  (:goal
+    (and
+      (in-table-section red-cube blue)
+      (in-table-section blue-cube yellow)
+      (in-table-section yellow-cube green)
+      (in-table-section green-cube red)
+      (in-table-section banana blue)
+      (in-table-section toy-car yellow)
+      (robot-gripper-empty))))

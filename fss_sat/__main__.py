@@ -1,0 +1,5 @@
+import sys
+
+from fss_sat.cli import main
+
+sys.exit(main())

@@ -1,0 +1,45 @@
+"""The `fss-sat` command line. Each sub-command lives in its own module with `register(sub)`.
+
+Exit status: 0 on success, 2 on bad input or usage, with one `error: ...` line on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from fss_sat.errors import FssSatError
+
+COMMANDS = ("features", "states")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, status 2, no usage dump
+        sys.stderr.write(f"error: {message}\n")
+        raise SystemExit(2)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="fss-sat", description="Most likely valid PDDL state from per-atom probabilities.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    for name in COMMANDS:
+        module = importlib.import_module(f"fss_sat.cli.cmd_{name}")
+        module.register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except FssSatError as exc:
+        sys.stderr.write(f"error: {exc}\n")
+        return 2
+    except KeyboardInterrupt:  # pragma: no cover
+        sys.stderr.write("error: interrupted\n")
+        return 130
+    except BrokenPipeError:  # pragma: no cover - e.g. `| head`
+        return 0

@@ -1,0 +1,27 @@
+"""One error hierarchy for everything fss_sat raises on bad input or failed solves."""
+
+from __future__ import annotations
+
+
+class FssSatError(Exception):
+    """Base class of every error fss_sat raises deliberately."""
+
+
+class PddlError(FssSatError):
+    """The PDDL text is malformed or uses a feature fss_sat does not support."""
+
+
+class GroundingError(FssSatError):
+    """The problem does not fit its domain: undeclared names, type or arity mismatches."""
+
+
+class InputError(FssSatError):
+    """Bad user data: probabilities, state files, atom names, shapes, options."""
+
+
+class StateSpaceError(FssSatError):
+    """Enumerating the reachable states exceeded a configured limit."""
+
+
+class SolverError(FssSatError):
+    """A solver or compiler failed or ran past its budget."""

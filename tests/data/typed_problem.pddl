@@ -1,0 +1,5 @@
+(define (problem lite-1)
+  (:domain logistics-lite)
+  (:objects t1 - truck c1 - car p1 - package shop - location)
+  (:init (at t1 depot) (at c1 shop) (road depot shop) (road shop depot))
+  (:goal (and (loaded p1 t1))))

@@ -1,0 +1,5 @@
+(define (problem u1)
+  (:domain unsupported)
+  (:objects a b - thing)
+  (:init (dirty a))
+  (:goal (and (clean a))))

@@ -1,0 +1,88 @@
+"""Reachable-state counts against known closed forms, and state/index conversions."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import space, task
+from fss_sat import StateSpace, StateSpaceError
+
+
+def a000262(n: int) -> int:
+    """Sets of lists: number of ways to arrange n labelled blocks into ordered towers."""
+    return 1 if n == 0 else sum(math.factorial(n) // math.factorial(k) * math.comb(n - 1, k - 1) for k in range(1, n + 1))
+
+
+def blocksworld_count(n: int) -> int:
+    return a000262(n) + n * a000262(n - 1)
+
+
+@pytest.mark.parametrize("n,expected", [(3, 22), (4, 125), (5, 866), (6, 7057), (7, 65990)])
+def test_blocksworld_counts_match_a000262(n, expected):
+    assert blocksworld_count(n) == expected
+    assert len(space("blocksworld", f"p0{n}")) == expected
+
+
+@pytest.mark.parametrize("problem,items,tables", [("p01", 3, 3), ("p02", 4, 3), ("p03", 5, 4), ("p04", 6, 5)])
+def test_tables_counts(problem, items, tables):
+    assert len(space("tables", problem)) == tables**items + items * tables ** (items - 1)
+
+
+def test_known_small_counts():
+    assert len(space("tables", "p01")) == 54
+    assert len(space("tables", "p03")) == 2304
+    assert len(space("realrobot", "p02")) == 4**4 + 4 * 4**3
+    assert [len(space("hanoi", p)) for p in ("p03", "p04", "p05")] == [27, 81, 243]
+    assert [len(space("containers", p)) for p in ("p03", "p04", "p05")] == [a000262(n) for n in (3, 4, 5)]
+    # gripper: robby in one of 2 rooms; each ball in a room or a hand, each hand holds one ball
+    for problem, n in (("p01", 2), ("p02", 4)):
+        expected = 2 * (2**n + 2 * n * 2 ** (n - 1) + n * (n - 1) * 2 ** (n - 2))
+        assert len(space("gripper", problem)) == expected
+
+
+def test_index_bits_atoms_roundtrip():
+    s = space("blocksworld", "p04")
+    M = s.bit_matrix()
+    assert M.shape == (125, task("blocksworld", "p04").n_features)
+    idx = s.indices_of(M)
+    assert np.array_equal(idx, np.arange(125))
+    for i in (0, 17, 124):
+        atoms = s.atoms(i)
+        assert s.index_of(atoms) == i
+        assert np.array_equal(s.bits(i), M[i])
+    bad = M[3].copy()
+    bad[0] = True  # on(a,a)
+    assert s.index_of(bad) == -1 and not s.contains(bad)
+    assert s.contains(M[5])
+
+
+def test_initial_state_is_first_and_depths_increase():
+    t = task("tables", "p02")
+    s = space("tables", "p02")
+    assert np.array_equal(s.bits(0), t.init_bits())
+    assert s.depth[0] == 0 and np.all(np.diff(s.depth) >= 0)
+
+
+def test_states_are_closed_under_actions_and_successors_are_exact():
+    t = task("gripper", "p01")
+    s = space("gripper", "p01")
+    indptr, target, action = s.successors()
+    M = s.bit_matrix()
+    for i in range(len(s)):
+        expected = [(k, s.index_of(t.apply(M[i], a))) for k, a in enumerate(t.actions) if a in t.applicable(M[i])]
+        got = list(zip(action[indptr[i] : indptr[i + 1]].tolist(), target[indptr[i] : indptr[i + 1]].tolist()))
+        assert got == expected
+
+
+def test_cap_raises_clear_error():
+    with pytest.raises(StateSpaceError, match=r"more than 100 reachable states \(max_states\)"):
+        StateSpace.build(task("blocksworld", "p05"), max_states=100)
+
+
+def test_enumeration_is_deterministic():
+    a = StateSpace.build(task("tables", "p02"))
+    b = StateSpace.build(task("tables", "p02"))
+    assert a.words.tobytes() == b.words.tobytes()
