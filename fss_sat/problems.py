@@ -508,3 +508,34 @@ def write_all(root: pathlib.Path) -> list[pathlib.Path]:
 
 if __name__ == "__main__":
     write_all(pathlib.Path(__file__).resolve().parent.parent / "domains")
+
+
+_GENERATORS = {
+    "blocksworld": (blocksworld_domain, blocksworld_problem),
+    "tables": (tables_domain, tables_problem),
+    "realrobot": (realrobot_domain, realrobot_problem),
+    "gripper": (gripper_domain, gripper_problem),
+    "hanoi": (hanoi_domain, hanoi_problem),
+    "containers": (containers_domain, containers_problem),
+}
+
+
+def generated_task(domain: str, *size: int, root: pathlib.Path | None = None):
+    """Write a generated problem of `domain` at `size` to `root` (a temp dir by default) and load it.
+
+    Benchmarks use this for sizes beyond the shipped problems (e.g. blocksworld 30, tables 20x10).
+    """
+    import tempfile
+
+    from fss_sat.domain import load_task
+
+    if domain not in _GENERATORS:
+        raise ValueError(f"unknown generated domain '{domain}': choose from {', '.join(_GENERATORS)}")
+    make_domain, make_problem = _GENERATORS[domain]
+    base = pathlib.Path(root) if root is not None else pathlib.Path(tempfile.mkdtemp(prefix="fss_sat_"))
+    base.mkdir(parents=True, exist_ok=True)
+    tag = "x".join(str(s) for s in size)
+    dpath, ppath = base / f"{domain}-domain.pddl", base / f"{domain}-{tag}.pddl"
+    dpath.write_text(make_domain())
+    ppath.write_text(make_problem(*size))
+    return load_task(dpath, ppath)

@@ -1,0 +1,77 @@
+"""`fss-sat compile DOMAIN PROBLEM [--rules ...] [--cooc-states S.csv] -o OUT.wcnf`, or `--all`."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from fss_sat.cli.common import console
+from fss_sat.constraints.base import ConstraintConfig
+from fss_sat.constraints.derive import compile_task, parse_rules
+from fss_sat.domain import load_task
+from fss_sat.errors import InputError
+from fss_sat.io import read_states
+
+
+def register(sub) -> None:
+    p = sub.add_parser("compile", help="compile a task's hard constraints to DIMACS WCNF")
+    p.add_argument("domain", nargs="?", metavar="DOMAIN")
+    p.add_argument("problem", nargs="?", metavar="PROBLEM")
+    p.add_argument("--rules", default=None, help="comma list of static,invariants,cooc,cycles (default: all)")
+    p.add_argument("--cooc-states", metavar="STATES.csv", help="co-occurrence from these observed states")
+    p.add_argument("--cycle-encoding", choices=("closure", "explicit"), default="closure")
+    p.add_argument("--max-cycle-length", type=int, default=ConstraintConfig().max_cycle_length)
+    p.add_argument("-o", "--output", metavar="OUT.wcnf", help="output file (default: stdout)")
+    p.add_argument("--all", action="store_true", help="compile every problem under --domains-dir into --out-dir")
+    p.add_argument("--domains-dir", default="domains")
+    p.add_argument("--out-dir", default="encodings")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    cfg = ConstraintConfig(cycle_encoding=args.cycle_encoding, max_cycle_length=args.max_cycle_length)
+    rules = parse_rules(args.rules)
+    if args.all:
+        if args.domain or args.problem:
+            raise InputError("--all takes no DOMAIN PROBLEM")
+        return _compile_all(Path(args.domains_dir), Path(args.out_dir), rules, cfg)
+    if not (args.domain and args.problem):
+        raise InputError("compile needs DOMAIN PROBLEM (or --all)")
+    task = load_task(args.domain, args.problem)
+    cooc = read_states(task, args.cooc_states) if args.cooc_states else None
+    t0 = time.perf_counter()
+    enc = compile_task(task, rules=rules, cooc_states=cooc, config=cfg)
+    elapsed = time.perf_counter() - t0
+    text = enc.to_wcnf_text()
+    if args.output:
+        Path(args.output).write_text(text)
+    else:
+        sys.stdout.write(text)
+    _summary(enc, elapsed, stderr=not args.output)
+    return 0
+
+
+def _summary(enc, elapsed: float, *, stderr: bool) -> None:
+    from rich.table import Table
+
+    table = Table(title=f"{enc.task.name}: {enc.n_vars} variables ({enc.n_features} features), {len(enc.clauses)} clauses, {elapsed:.3f} s")
+    table.add_column("rule")
+    table.add_column("clauses", justify="right")
+    for rule, n in enc.rule_sizes().items():
+        table.add_row(rule, str(n))
+    console(stderr=stderr).print(table)
+
+
+def _compile_all(domains: Path, out: Path, rules, cfg) -> int:
+    if not domains.is_dir():
+        raise InputError(f"{domains}: domains directory not found")
+    for ddir in sorted(p for p in domains.iterdir() if (p / "domain.pddl").is_file()):
+        for prob in sorted(ddir.glob("p*.pddl")):
+            task = load_task(ddir / "domain.pddl", prob)
+            enc = compile_task(task, rules=rules, config=cfg)
+            target = out / ddir.name / f"{prob.stem}.wcnf"
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_text(enc.to_wcnf_text())
+            sys.stdout.write(f"{target}: {enc.n_vars} vars, {len(enc.clauses)} clauses\n")
+    return 0

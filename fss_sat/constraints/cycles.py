@@ -1,0 +1,99 @@
+"""Multi-hop cycle bans for binary fluent relations that are acyclic in every reachable state.
+
+Detection is an induction over actions, checked per ground action with a SAT solver:
+- the initial graph of relation R is acyclic;
+- an action adds at most one R edge `R(a,b)`; with `a = b` its precondition must be
+  unsatisfiable under the sound constraints (static facts and invariants);
+- otherwise the precondition, under those constraints, must rule out that after the action's
+  deletes `a` still has an incoming R edge *and* `b` still has an outgoing one. A new cycle
+  through `a -> b` needs a path `b ~> a` of old edges, which needs both.
+If every action passes, no reachable state has an R cycle: states are reached from an acyclic
+init by actions, each preserving acyclicity. A relation that fails any check is not declared
+acyclic, so the result is sound whenever the constraints it uses are sound.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from pysat.solvers import Solver
+
+from fss_sat.constraints.base import Constraint, ConstraintConfig, find_cycle
+from fss_sat.domain import Task
+from fss_sat.encode import encode
+
+
+def candidate_relations(task: Task) -> list[tuple[str, tuple[str, ...]]]:
+    """Binary fluent predicates with objects that can appear in both argument positions."""
+    out = []
+    for p in task.predicates:
+        if not p.fluent or p.arity != 2:
+            continue
+        first = task.objects_of(p.params[0][1])
+        second = set(task.objects_of(p.params[1][1]))
+        nodes = tuple(o for o in first if o in second)
+        if len(nodes) >= 2:
+            out.append((p.name, nodes))
+    return out
+
+
+def prove_acyclic(task: Task, pred: str, nodes: Sequence[str], sound: Sequence[Constraint]) -> str | None:
+    """None if `pred` is proved acyclic; otherwise the reason the proof failed."""
+    idx = task.index
+    init_true = [task.features[i] for i in task.init if task.atoms[i].predicate == pred]
+    cyc = find_cycle(init_true)
+    if cyc is not None:
+        return f"the initial state has the cycle {' -> '.join(cyc)}"
+    node_set = set(nodes)
+    enc = encode(task, sound)
+    with Solver(name="m22", bootstrap_with=[list(c) for c in enc.clauses]) as solver:
+        top = enc.n_vars
+        for act in task.actions:
+            adds = [task.atoms[i] for i in act.add if task.atoms[i].predicate == pred]
+            adds = [a for a in adds if a.args[0] in node_set and a.args[1] in node_set]
+            if not adds:
+                continue
+            if len(adds) > 1:
+                return f"action {act} adds {len(adds)} {pred} edges at once"
+            a, b = adds[0].args
+            pre = [i + 1 for i in act.pre_pos] + [-(i + 1) for i in act.pre_neg]
+            if a == b:
+                if solver.solve(assumptions=pre):
+                    return f"action {act} can add the self-loop {pred}({a},{a})"
+                continue
+            deleted = set(act.delete)
+            into_a = [idx[f"{pred}({z},{a})"] + 1 for z in nodes if f"{pred}({z},{a})" in idx]
+            out_b = [idx[f"{pred}({b},{w})"] + 1 for w in nodes if f"{pred}({b},{w})" in idx]
+            into_a = [v for v in into_a if v - 1 not in deleted]
+            out_b = [v for v in out_b if v - 1 not in deleted]
+            if not into_a or not out_b:
+                continue
+            s_in, s_out = top + 1, top + 2
+            top += 2
+            solver.add_clause([-s_in, *into_a])
+            solver.add_clause([-s_out, *out_b])
+            if solver.solve(assumptions=pre + [s_in, s_out]):
+                return f"action {act} may close a cycle through {pred}({a},{b})"
+    return None
+
+
+def cycle_constraints(task: Task, sound: Sequence[Constraint], config: ConstraintConfig | None = None) -> tuple[Constraint, ...]:
+    """One `acyclic` constraint per relation proved acyclic (see module docstring)."""
+    out = []
+    for pred, nodes in candidate_relations(task):
+        if prove_acyclic(task, pred, nodes, sound) is not None:
+            continue
+        atoms = tuple(f"{pred}({u},{v})" for u in nodes for v in nodes if u != v and f"{pred}({u},{v})" in task.index)
+        loops = tuple(f"{pred}({u},{u})" for u in nodes if f"{pred}({u},{u})" in task.index)
+        if loops:
+            out.append(Constraint(f"acyclic({pred})", "fixed_false", f"self-loops of the acyclic relation {pred}", loops))
+        out.append(
+            Constraint(
+                f"acyclic({pred})",
+                "acyclic",
+                f"relation {pred} over {len(nodes)} objects has no cycle in any reachable state (induction over actions)",
+                atoms,
+                tuple(nodes),
+            )
+        )
+    return tuple(out)

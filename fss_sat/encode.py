@@ -1,0 +1,242 @@
+"""Constraints to CNF through a variable pool keyed by atoms; DIMACS WCNF (2022 format) output.
+
+Variables 1..F are the features in canonical order (`task.features[i]` is variable i + 1).
+Auxiliary variables (cardinality encodings, transitive closure) come after, from the same
+pool. Every clause group keeps the rule and source of the constraint that produced it.
+Raw integer literals do not leave this module except through `Encoding`.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+
+from pysat.card import CardEnc, EncType
+from pysat.formula import CNF, WCNF, IDPool
+
+from fss_sat.constraints.base import Constraint, ConstraintConfig
+from fss_sat.domain import Task
+from fss_sat.errors import InputError
+
+PAIRWISE_MAX = 6  # groups up to this size use pairwise at-most-one (no auxiliaries)
+
+
+@dataclass(frozen=True, slots=True)
+class ClauseGroup:
+    """Clauses `[start, end)` of an encoding, produced by one constraint."""
+
+    rule: str
+    source: str
+    start: int
+    end: int
+    constraint: int  # index into Encoding.constraints
+
+
+class VarPool:
+    """Variables keyed by feature name or by auxiliary key; features are 1..F in order."""
+
+    def __init__(self, task: Task) -> None:
+        self._pool = IDPool()
+        for f in task.features:
+            self._pool.id(("f", f))
+        self.n_features = task.n_features
+        self.aux_names: dict[int, str] = {}
+
+    def feature(self, name: str) -> int:
+        return self._pool.id(("f", name))
+
+    def aux(self, key: tuple, label: str) -> int:
+        v = self._pool.id(("aux", *key))
+        self.aux_names.setdefault(v, label)
+        return v
+
+    @property
+    def top(self) -> int:
+        return self._pool.top
+
+    @property
+    def idpool(self) -> IDPool:
+        return self._pool
+
+
+def simple_cycles(nodes: Sequence[str], max_length: int) -> Iterable[tuple[str, ...]]:
+    """Every simple directed cycle of length 2..max_length over `nodes`, each listed once.
+
+    A cycle starts at its lowest-indexed node; order follows node order (deterministic).
+    """
+    n = len(nodes)
+    for length in range(2, min(max_length, n) + 1):
+        for start in range(n):
+            rest = range(start + 1, n)
+            for perm in itertools.permutations(rest, length - 1):
+                yield tuple(nodes[i] for i in (start, *perm))
+
+
+def _edge(pred: str, u: str, v: str) -> str:
+    return f"{pred}({u},{v})"
+
+
+def clauses_for(c: Constraint, pool: VarPool, config: ConstraintConfig) -> list[tuple[list[list[int]], str]]:
+    """CNF clause groups for one constraint: a list of `(clauses, detail)` pairs."""
+    lits = [pool.feature(a) for a in c.atoms]
+    k = c.kind
+    if k == "fixed_false":
+        return [([[-v] for v in lits], "")]
+    if k == "fixed_true":
+        return [([[v] for v in lits], "")]
+    if k == "mutex" or k == "nand":
+        return [([[-v for v in lits]], "")]
+    if k in ("at_most_one", "exactly_one"):
+        if len(lits) <= PAIRWISE_MAX:
+            cls = [[-a, -b] for a, b in itertools.combinations(lits, 2)]
+        else:
+            enc = CardEnc.atmost(lits=lits, bound=1, vpool=pool.idpool, encoding=EncType.seqcounter)
+            cls = [list(cl) for cl in enc.clauses]
+            for v in range(pool.n_features + 1, pool.top + 1):
+                pool.aux_names.setdefault(v, f"card:{c.rule}")
+        if k == "exactly_one":
+            cls = [list(lits)] + cls
+        return [(cls, "")]
+    if k == "acyclic":
+        pred = c.atoms[0].split("(")[0] if c.atoms else "?"
+        present = set(c.atoms)
+        if config.cycle_encoding == "explicit":
+            groups = []
+            for cyc in simple_cycles(c.nodes, config.max_cycle_length):
+                edges = [_edge(pred, cyc[i], cyc[(i + 1) % len(cyc)]) for i in range(len(cyc))]
+                if all(e in present for e in edges):
+                    groups.append(([[-pool.feature(e) for e in edges]], "cycle " + ">".join(cyc)))
+            return groups
+        if config.cycle_encoding != "closure":
+            raise InputError(f"unknown cycle encoding '{config.cycle_encoding}': use closure or explicit")
+        nodes = c.nodes
+        t = {
+            (u, v): pool.aux(("closure", pred, u, v), f"closure({pred}):{u}>{v}")
+            for u in nodes
+            for v in nodes
+            if u != v
+        }
+        cls: list[list[int]] = []
+        for u, v in t:  # edge implies reachability
+            e = _edge(pred, u, v)
+            if e in present:
+                cls.append([-pool.feature(e), t[u, v]])
+        for u, w in t:  # e(u,w) and t(w,v) imply t(u,v)
+            e = _edge(pred, u, w)
+            if e not in present:
+                continue
+            for v in nodes:
+                if v != u and v != w:
+                    cls.append([-pool.feature(e), -t[w, v], t[u, v]])
+        for i, u in enumerate(nodes):  # no node reaches itself through another
+            for v in nodes[i + 1 :]:
+                cls.append([-t[u, v], -t[v, u]])
+        return [(cls, f"transitive closure over {len(nodes)} nodes")]
+    raise InputError(f"cannot encode constraint kind '{k}'")  # pragma: no cover
+
+
+@dataclass(frozen=True, eq=False)
+class Encoding:
+    """The hard CNF of a task's constraints, with the provenance of every clause."""
+
+    task: Task
+    constraints: tuple[Constraint, ...]
+    clauses: tuple[tuple[int, ...], ...]
+    groups: tuple[ClauseGroup, ...]
+    n_vars: int
+    aux_names: dict[int, str]
+    config: ConstraintConfig
+
+    @property
+    def n_features(self) -> int:
+        return self.task.n_features
+
+    def var(self, feature: str) -> int:
+        """The DIMACS variable of a feature name."""
+        return self.task.feature_index(feature) + 1
+
+    def cnf(self) -> CNF:
+        return CNF(from_clauses=[list(c) for c in self.clauses])
+
+    def wcnf(self) -> WCNF:
+        w = WCNF()
+        for c in self.clauses:
+            w.append(list(c))
+        return w
+
+    def rule_sizes(self) -> dict[str, int]:
+        """Clauses per rule, in first-appearance order."""
+        out: dict[str, int] = {}
+        for g in self.groups:
+            out[g.rule] = out.get(g.rule, 0) + (g.end - g.start)
+        return out
+
+    def group_of_clause(self, k: int) -> ClauseGroup:
+        for g in self.groups:
+            if g.start <= k < g.end:
+                return g
+        raise IndexError(k)
+
+    def to_wcnf_text(self) -> str:
+        """DIMACS WCNF (2022 format: `h` marks hard clauses) with variable and rule comments."""
+        t = self.task
+        lines = [
+            f"c fss_sat hard constraints for {t.name}",
+            f"c domain {t.domain_name} problem {t.problem_name}",
+            f"c features {t.n_features} vars {self.n_vars} clauses {len(self.clauses)}",
+        ]
+        lines.extend(f"c var {i + 1} {f}" for i, f in enumerate(t.features))
+        lines.extend(f"c aux {v} {self.aux_names[v]}" for v in sorted(self.aux_names))
+        for g in self.groups:
+            lines.append(f"c rule {g.rule}: {g.source}")
+            for c in self.clauses[g.start : g.end]:
+                lines.append("h " + " ".join(str(x) for x in c) + " 0")
+        return "\n".join(lines) + "\n"
+
+    def satisfies(self, bits) -> bool:
+        """Whether a feature assignment extends to a model of the hard clauses (SAT check)."""
+        from pysat.solvers import Solver
+
+        with Solver(name="m22", bootstrap_with=[list(c) for c in self.clauses]) as s:
+            return bool(s.solve(assumptions=self.assumptions(bits)))
+
+    def assumptions(self, bits) -> list[int]:
+        import numpy as np
+
+        row = np.asarray(bits, dtype=bool)
+        return [int(i + 1) if v else -int(i + 1) for i, v in enumerate(row)]
+
+    def feature_model(self, model: Sequence[int]):
+        """Bool feature row from a solver model (auxiliaries dropped)."""
+        import numpy as np
+
+        out = np.zeros(self.task.n_features, dtype=bool)
+        for lit in model:
+            if 0 < lit <= self.task.n_features:
+                out[lit - 1] = True
+        return out
+
+
+def encode(task: Task, constraints: Sequence[Constraint], config: ConstraintConfig | None = None) -> Encoding:
+    """Encode constraints (in the given order) into hard clauses with provenance."""
+    cfg = config or ConstraintConfig()
+    pool = VarPool(task)
+    clauses: list[tuple[int, ...]] = []
+    groups: list[ClauseGroup] = []
+    seen: set[tuple[int, ...]] = set()
+    for ci, c in enumerate(constraints):
+        for cls, detail in clauses_for(c, pool, cfg):
+            start = len(clauses)
+            for cl in cls:
+                key = tuple(cl)
+                if len(key) <= 3:  # drop exact duplicates of short clauses (mutex pairs, units)
+                    norm = tuple(sorted(key))
+                    if norm in seen:
+                        continue
+                    seen.add(norm)
+                clauses.append(key)
+            if len(clauses) > start:
+                source = c.source if not detail else f"{detail}"
+                groups.append(ClauseGroup(c.rule, source, start, len(clauses), ci))
+    return Encoding(task, tuple(constraints), tuple(clauses), tuple(groups), pool.top, dict(pool.aux_names), cfg)

@@ -1,0 +1,92 @@
+"""The seed paper's Factored State Sampler (FSS): greedy co-occurrence cancelling.
+
+Exactly as the paper's text describes it:
+1. threshold at `t`;
+2. for every pair of true features that never co-occur in the reference states, the one with
+   the higher probability is the canceler and the other the canceled (ties: lower column first);
+3. visit cancelers in descending probability; a canceler that is still true sets all of its
+   canceled features false.
+Reference states are given ground truth (`fit(states)`), or by default the BFS-reachable states.
+A feature never true in the reference states co-occurs with nothing, as in the paper's matrix.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from fss_sat.constraints.cooccurrence import cooccurrence_matrix
+from fss_sat.errors import InputError
+from fss_sat.samplers.base import Sampler
+
+
+class GreedyCoocSampler(Sampler):
+    """Greedy co-occurrence sampler, vectorised over frames with numpy."""
+
+    def __init__(self, task, *, threshold: float = 0.5, max_states: int = 2_000_000) -> None:
+        super().__init__(task, threshold=threshold)
+        self.max_states = max_states
+
+    def fit(self, states: np.ndarray | None = None) -> GreedyCoocSampler:
+        if states is None:
+            from fss_sat.statespace import StateSpace
+
+            states = StateSpace.build(self.task, max_states=self.max_states).bit_matrix()
+        arr = np.asarray(states, dtype=bool)
+        if arr.ndim != 2 or arr.shape[1] != self.task.n_features or arr.shape[0] == 0:
+            raise InputError(f"reference states must have shape (S, {self.task.n_features}), got {arr.shape}")
+        forbidden = cooccurrence_matrix(arr) == 0
+        np.fill_diagonal(forbidden, False)
+        self.forbidden_ = forbidden
+        self.n_reference_states_ = arr.shape[0]
+        self.fitted_ = True
+        return self
+
+    def _cancel(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(state, canceled mask) for each frame."""
+        arr = self._check(P)
+        N, F = arr.shape
+        on = arr >= self.threshold
+        order = np.argsort(-arr, axis=1, kind="stable")  # descending probability, ties by column
+        canceled = np.zeros((N, F), dtype=bool)
+        rows = np.arange(N)
+        forb = self.forbidden_
+        for r in range(F):
+            idx = order[:, r]
+            alive = on[rows, idx] & ~canceled[rows, idx]
+            if not alive.any():
+                continue
+            live = rows[alive]
+            # every still-true feature that never co-occurs with this canceler is canceled
+            hit = forb[idx[alive]] & on[live] & ~canceled[live]
+            canceled[live] |= hit
+        return on & ~canceled, canceled & on
+
+    def predict(self, P: np.ndarray) -> np.ndarray:
+        return self._cancel(P)[0]
+
+    def predict_proba(self, P: np.ndarray) -> np.ndarray:
+        """Raw p with canceled features set to 0."""
+        arr = self._check(P)
+        _, canceled = self._cancel(arr)
+        return np.where(canceled, 0.0, arr)
+
+    def cancel_pairs(self, probs: np.ndarray) -> list[tuple[str, str]]:
+        """`(canceled, canceler)` pairs applied on one frame, in visiting order (the paper's Fig. 1d list).
+
+        A pair is listed when its canceler is still true when visited; a canceler that was
+        itself canceled earlier cancels nothing.
+        """
+        row = self._check(probs)[0]
+        on = row >= self.threshold
+        order = np.argsort(-row, kind="stable")
+        rank = np.empty_like(order)
+        rank[order] = np.arange(order.size)
+        alive = on.copy()
+        out = []
+        for i in order:
+            if not alive[i]:
+                continue
+            for j in np.flatnonzero(self.forbidden_[i] & on & (rank > rank[i])):
+                out.append((self.task.features[j], self.task.features[i]))
+                alive[j] = False
+        return out

@@ -1,0 +1,88 @@
+"""Ground-truth state sequences by seeded random walks over ground actions.
+
+A robot's action sometimes fails (a grasp slips) and leaves the state unchanged; `fail_prob`
+models that. Every state of a walk is reachable by construction, so walks give ground truth
+on tasks far too large to enumerate.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from fss_sat.domain import Task
+from fss_sat.errors import InputError
+
+
+@dataclass(frozen=True, slots=True)
+class Trajectory:
+    """`states[t]` is the true state at frame t; `actions[t]` the ground action index tried just
+    before frame t (None at t = 0); `failed[t]` whether that action failed (state unchanged)."""
+
+    states: np.ndarray
+    actions: tuple[int | None, ...]
+    failed: np.ndarray
+
+    def action_names(self, task: Task) -> list[str]:
+        return ["-" if a is None else str(task.actions[a]) for a in self.actions]
+
+
+class _Applicability:
+    def __init__(self, task: Task) -> None:
+        A, F = len(task.actions), task.n_features
+        self.pre = np.zeros((A, F), dtype=bool)
+        self.neg = np.zeros((A, F), dtype=bool)
+        self.add = np.zeros((A, F), dtype=bool)
+        self.dele = np.zeros((A, F), dtype=bool)
+        for k, a in enumerate(task.actions):
+            self.pre[k, list(a.pre_pos)] = True
+            self.neg[k, list(a.pre_neg)] = True
+            self.add[k, list(a.add)] = True
+            self.dele[k, list(a.delete)] = True
+
+    def applicable(self, s: np.ndarray) -> np.ndarray:
+        return np.flatnonzero(~np.any(self.pre & ~s, axis=1) & ~np.any(self.neg & s, axis=1))
+
+    def apply(self, s: np.ndarray, k: int) -> np.ndarray:
+        return (s & ~self.dele[k]) | self.add[k]
+
+
+def random_walk(
+    task: Task,
+    n_frames: int,
+    *,
+    fail_prob: float = 0.0,
+    random_state: Any = None,
+    start: np.ndarray | None = None,
+) -> Trajectory:
+    """A walk of `n_frames` states from the initial state (or `start`), seeded.
+
+    At each step a uniformly random applicable action is tried; with `fail_prob` it fails.
+    """
+    if n_frames < 1:
+        raise InputError(f"n_frames must be at least 1, got {n_frames}")
+    if not 0.0 <= fail_prob <= 1.0:
+        raise InputError(f"fail_prob {fail_prob} is outside [0, 1]")
+    rng = random_state if isinstance(random_state, np.random.Generator) else np.random.default_rng(random_state)
+    app = _Applicability(task)
+    s = task.init_bits() if start is None else np.asarray(start, dtype=bool).copy()
+    states = np.zeros((n_frames, task.n_features), dtype=bool)
+    failed = np.zeros(n_frames, dtype=bool)
+    actions: list[int | None] = [None]
+    states[0] = s
+    for t in range(1, n_frames):
+        cand = app.applicable(s)
+        if cand.size == 0:
+            actions.append(None)
+            states[t] = s
+            continue
+        k = int(cand[rng.integers(cand.size)])
+        actions.append(k)
+        if rng.random() < fail_prob:
+            failed[t] = True
+        else:
+            s = app.apply(s, k)
+        states[t] = s
+    return Trajectory(states, tuple(actions), failed)

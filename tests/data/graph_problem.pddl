@@ -1,0 +1,5 @@
+(define (problem graph-3)
+  (:domain graph)
+  (:objects n1 n2 n3 - node)
+  (:init (free n1) (free n2) (free n3))
+  (:goal (and (edge n1 n2))))
