@@ -37,6 +37,8 @@ class GreedyCoocSampler(Sampler):
         forbidden = cooccurrence_matrix(arr) == 0
         np.fill_diagonal(forbidden, False)
         self.forbidden_ = forbidden
+        # per-feature bitmask of the features it cancels, for the per-frame path
+        self._masks = [int.from_bytes(np.packbits(r, bitorder="little").tobytes(), "little") for r in forbidden]
         self.n_reference_states_ = arr.shape[0]
         self.fitted_ = True
         return self
@@ -44,6 +46,8 @@ class GreedyCoocSampler(Sampler):
     def _cancel(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(state, canceled mask) for each frame."""
         arr = self._check(P)
+        if arr.shape[0] <= 8:
+            return self._cancel_bitmask(arr)
         N, F = arr.shape
         on = arr >= self.threshold
         order = np.argsort(-arr, axis=1, kind="stable")  # descending probability, ties by column
@@ -60,6 +64,28 @@ class GreedyCoocSampler(Sampler):
             hit = forb[idx[alive]] & on[live] & ~canceled[live]
             canceled[live] |= hit
         return on & ~canceled, canceled & on
+
+    def _cancel_bitmask(self, arr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per-frame path on Python-int bitmasks: one AND-NOT per surviving canceler.
+
+        A surviving canceler has no surviving higher-probability mutex partner (that partner
+        would have canceled it), so clearing all of its partners equals the paper's rule.
+        """
+        N, F = arr.shape
+        on = arr >= self.threshold
+        state = np.zeros((N, F), dtype=bool)
+        for r in range(N):
+            true_idx = np.flatnonzero(on[r])
+            order = true_idx[np.argsort(-arr[r, true_idx], kind="stable")]
+            alive = 0
+            for i in true_idx.tolist():
+                alive |= 1 << i
+            for i in order.tolist():
+                if alive >> i & 1:
+                    alive &= ~self._masks[i]
+            bits = np.frombuffer(alive.to_bytes((F + 7) // 8, "little"), dtype=np.uint8)
+            state[r] = np.unpackbits(bits, bitorder="little", count=F).astype(bool)
+        return state, on & ~state
 
     def predict(self, P: np.ndarray) -> np.ndarray:
         return self._cancel(P)[0]

@@ -125,10 +125,15 @@ class _RC2Backend:
 class _CpSatBackend:
     """One CP-SAT model for the task; each frame sets a new objective (1 worker, fixed seed)."""
 
+    #: presolve costs more than it saves on small models (measured: tables 8x6 1.6 -> 1.0 ms),
+    #: and helps on large ones (blocksworld 12: 18 ms median without it, 8 ms with it)
+    PRESOLVE_MIN_VARS = 200
+
     def __init__(self, clauses: list[list[int]], n_vars: int, n_features: int) -> None:
         from ortools.sat.python import cp_model
 
         self._cp = cp_model
+        self.presolve = n_vars >= self.PRESOLVE_MIN_VARS
         self.n_features = n_features
         self.model = cp_model.CpModel()
         self.x = [self.model.NewBoolVar(f"v{i + 1}") for i in range(n_vars)]
@@ -145,12 +150,22 @@ class _CpSatBackend:
     def solve(self, weights: np.ndarray, timeout: float | None) -> tuple[np.ndarray | None, bool]:
         cp = self._cp
         nz = np.flatnonzero(weights)
-        self.model.Maximize(cp.LinearExpr.WeightedSum([self.x[i] for i in nz], weights[nz].tolist()))
+        obj = self.model.Proto().objective  # maximise sum w x: CP-SAT minimises -sum w x
+        obj.vars.clear()
+        obj.coeffs.clear()
+        obj.clear_offset()
+        obj.vars.extend(nz.tolist())
+        obj.coeffs.extend((-weights[nz]).tolist())
+        obj.scaling_factor = -1.0
         solver = cp.CpSolver()
-        solver.parameters.num_workers = 1
-        solver.parameters.random_seed = 0
+        p = solver.parameters
+        p.num_workers = 1
+        p.random_seed = 0
+        p.cp_model_presolve = self.presolve
+        if not self.presolve:
+            p.symmetry_level = 0
         if timeout is not None:
-            solver.parameters.max_time_in_seconds = float(timeout)
+            p.max_time_in_seconds = float(timeout)
         status = solver.Solve(self.model)
         if status == cp.OPTIMAL:
             timed_out = False
@@ -160,8 +175,8 @@ class _CpSatBackend:
             raise SolverError("the hard constraints are unsatisfiable")
         else:
             return None, True
-        vals = np.array([solver.BooleanValue(self.x[i]) for i in range(self.n_features)], dtype=bool)
-        return vals, timed_out
+        vals = np.fromiter(solver.ResponseProto().solution, dtype=np.int64, count=len(self.x))[: self.n_features]
+        return vals.astype(bool), timed_out
 
 
 class MaxSatSampler(Sampler):

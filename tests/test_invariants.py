@@ -1,0 +1,495 @@
+"""Monotonicity invariants against independent oracles: BFS over reachable states (soundness),
+known mutex groups of the shipped domains, and Fast Downward's translator (completeness)."""
+
+from __future__ import annotations
+
+import itertools
+import random
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import problem_paths, shipped_problems, space, task
+from fss_sat import StateSpace, load_task
+from fss_sat.constraints.base import Constraint
+from fss_sat.constraints.invariants import (
+    COUNTED,
+    Invariant,
+    InvariantPart,
+    ground_groups,
+    invariant_constraints,
+    synthesize,
+)
+from fss_sat.problems import blocksworld_problem
+
+# shipped problems with more than ~100k reachable states: no BFS oracle
+LARGE = {("blocksworld", "p08"), ("tables", "p05")}
+BFS_PROBLEMS = [p for p in shipped_problems() if p not in LARGE]
+
+
+def _violations(t, states: np.ndarray, groups: tuple[Constraint, ...]) -> list[str]:
+    """Groups some state breaks, vectorised over the `S x F` bit matrix."""
+    bad = []
+    for c in groups:
+        counts = states[:, [t.index[a] for a in c.atoms]].sum(axis=1)
+        ok = counts == 1 if c.kind == "exactly_one" else counts <= 1
+        if not ok.all():
+            bad.append(f"{c.kind} {c.source}: {c.atoms}")
+    return bad
+
+
+def _atom_sets(groups: tuple[Constraint, ...]) -> dict[frozenset[str], str]:
+    return {frozenset(c.atoms): c.kind for c in groups}
+
+
+def _load(tmp: Path, domain: str, problem: str):
+    (tmp / "domain.pddl").write_text(domain)
+    (tmp / "problem.pddl").write_text(problem)
+    return load_task(tmp / "domain.pddl", tmp / "problem.pddl")
+
+
+# ---------------------------------------------------------------- soundness (BFS oracle)
+
+
+@pytest.mark.parametrize("domain,problem", BFS_PROBLEMS)
+def test_every_reachable_state_satisfies_every_group(domain, problem):
+    t = task(domain, problem)
+    groups = invariant_constraints(t)
+    assert groups, f"no invariant groups for {domain}/{problem}"
+    bits = space(domain, problem).bit_matrix()
+    assert len(bits) <= 100_000
+    assert _violations(t, bits, groups) == []
+    # the scalar API agrees on a sample of states
+    for row in bits[:: max(1, len(bits) // 50)]:
+        true = {t.features[i] for i in np.flatnonzero(row)}
+        assert all(c.holds(true) for c in groups)
+
+
+@pytest.mark.parametrize("domain,problem", sorted(LARGE))
+def test_large_problems_ground_and_hold_initially(domain, problem):
+    t = task(domain, problem)
+    groups = invariant_constraints(t)
+    init = {t.features[i] for i in t.init}
+    assert groups and all(c.holds(init) for c in groups)
+
+
+def test_groups_are_well_formed_and_deterministic():
+    for domain, problem in shipped_problems():
+        t = task(domain, problem)
+        groups = invariant_constraints(t)
+        assert groups == invariant_constraints(load_task(*problem_paths(domain, problem)))
+        assert len({frozenset(c.atoms) for c in groups}) == len(groups)
+        for c in groups:
+            assert c.rule == "invariant" and c.kind in ("at_most_one", "exactly_one")
+            assert len(c.atoms) >= 2
+            idx = [t.index[a] for a in c.atoms]
+            assert idx == sorted(idx) and len(set(idx)) == len(idx)
+
+
+# ---------------------------------------------------------------- expected groups
+
+
+def test_blocksworld_lifted_invariants_and_groups():
+    t = task("blocksworld", "p03")
+    blocks = t.objects_of(("block",))
+    assert len(blocks) == 3
+    invs = {str(i) for i in synthesize(t)}
+    assert invs == {
+        "{on(?x,?y), ontable(?x), holding(?x)}",
+        "{on(?y,?x), clear(?x), holding(?x)}",
+        "{handempty(), holding(?x)}",
+    }
+    groups = invariant_constraints(t)
+    sets = _atom_sets(groups)
+    for x in blocks:
+        below = frozenset([*(f"on({x},{y})" for y in blocks), f"ontable({x})", f"holding({x})"])
+        above = frozenset([*(f"on({y},{x})" for y in blocks), f"clear({x})", f"holding({x})"])
+        assert sets[below] == "exactly_one"
+        assert sets[above] == "exactly_one"
+    assert sets[frozenset(["handempty()", *(f"holding({x})" for x in blocks)])] == "exactly_one"
+    assert len(groups) == 2 * len(blocks) + 1
+    sources = {c.source for c in groups}
+    assert "{on(?x,?y), ontable(?x), holding(?x)} for ?x=a" in sources
+    assert "{handempty(), holding(?x)}" in sources
+
+
+def test_tables_item_and_gripper_groups():
+    t = task("tables", "p01")
+    items, tables = t.objects_of(("item",)), t.objects_of(("table",))
+    assert (len(items), len(tables)) == (3, 3)
+    sets = _atom_sets(invariant_constraints(t))
+    for i in items:
+        assert sets[frozenset([*(f"on-table({i},{tb})" for tb in tables), f"robot-gripping({i})"])] == "exactly_one"
+    assert sets[frozenset(["robot-gripper-empty()", *(f"robot-gripping({i})" for i in items)])] == "exactly_one"
+    assert len(sets) == len(items) + 1
+
+
+def test_hanoi_disc_position_and_place_top_groups():
+    t = task("hanoi", "p03")
+    discs, places = t.objects_of(("disc",)), t.objects_of(("place",))
+    assert {str(i) for i in synthesize(t)} == {"{on(?x,?y)}", "{on(?y,?x), clear(?x)}"}
+    sets = _atom_sets(invariant_constraints(t))
+    for d in discs:  # every disc sits on exactly one place
+        assert sets[frozenset(f"on({d},{p})" for p in places)] == "exactly_one"
+    for p in places:  # every place is clear or has exactly one disc on it
+        assert sets[frozenset([*(f"on({d},{p})" for d in discs), f"clear({p})"])] == "exactly_one"
+    assert len(sets) == len(discs) + len(places)
+
+
+def test_gripper_containers_realrobot_groups():
+    g = task("gripper", "p01")
+    assert {str(i) for i in synthesize(g)} == {
+        "{at-robby(?x)}",
+        "{at(?x,?y), carry(?x,?z)}",
+        "{free(?x), carry(?y,?x)}",
+    }
+    sets = _atom_sets(invariant_constraints(g))
+    assert sets[frozenset(f"at-robby({r})" for r in g.objects_of(("room",)))] == "exactly_one"
+    for b in g.objects_of(("ball",)):
+        atoms = [*(f"at({b},{r})" for r in g.objects_of(("room",))), *(f"carry({b},{h})" for h in g.objects_of(("gripper",)))]
+        assert sets[frozenset(atoms)] == "exactly_one"
+    c = task("containers", "p03")
+    assert {str(i) for i in synthesize(c)} == {"{in(?x,?y), loose(?x)}", "{in(?y,?x), empty(?x)}"}
+    r = task("realrobot", "p01")
+    assert {str(i) for i in synthesize(r)} == {
+        "{in-table-section(?x,?y), robot-holding-in-air(?x)}",
+        "{robot-holding-in-air(?x), robot-gripper-empty()}",
+    }
+
+
+def test_invariant_value_types():
+    part = InvariantPart("on", (COUNTED, 0))
+    assert part.counted == 0 and part.param_positions == (1,) and part.instance(("a", "b")) == ("b",)
+    inv = Invariant(("?x",), (part, InvariantPart("clear", (0,)), InvariantPart("holding", (0,))))
+    assert str(inv) == "{on(?y,?x), clear(?x), holding(?x)}"
+    assert inv.describe(("b",)) == "{on(?y,?x), clear(?x), holding(?x)} for ?x=b"
+    assert inv.part("clear") == InvariantPart("clear", (0,)) and inv.part("ontable") is None
+    with pytest.raises(AttributeError):
+        inv.parts = ()  # type: ignore[misc]
+    t = task("blocksworld", "p03")
+    assert _atom_sets(ground_groups(t, [inv, inv])) == _atom_sets(ground_groups(t, [inv]))
+    assert len(ground_groups(t, [inv])) == 3
+
+
+def test_blocksworld_30_is_fast(tmp_path):
+    (tmp_path / "p.pddl").write_text(blocksworld_problem(30))
+    t = load_task(problem_paths("blocksworld", "p02")[0], tmp_path / "p.pddl")
+    start = time.perf_counter()
+    groups = invariant_constraints(t)
+    elapsed = time.perf_counter() - start
+    assert len(groups) == 61 and all(c.kind == "exactly_one" for c in groups)
+    assert elapsed < 1.0, f"invariant_constraints took {elapsed:.2f}s on 30 blocks"
+
+
+# ---------------------------------------------------------------- hand-made edge cases
+
+DEAL = """(define (domain deal)
+  (:requirements :strips :typing :negative-preconditions :equality)
+  (:types person item)
+  (:predicates (has ?p - person ?i - item) (empty ?p - person) (free ?i - item))
+  (:action deal
+    :parameters (?p1 ?p2 - person ?i1 ?i2 - item)
+    :precondition (and (empty ?p1) (empty ?p2) (free ?i1) (free ?i2) {extra})
+    :effect (and (has ?p1 ?i1) (has ?p2 ?i2) (not (empty ?p1)) (not (empty ?p2))
+                 (not (free ?i1)) (not (free ?i2))))
+  (:action give-back
+    :parameters (?p - person ?i - item)
+    :precondition (has ?p ?i)
+    :effect (and (not (has ?p ?i)) (empty ?p) (free ?i))))
+"""
+DEAL_PROBLEM = """(define (problem deal-1) (:domain deal)
+  (:objects ann bob - person x y - item)
+  (:init (empty ann) (empty bob) (free x) (free y))
+  (:goal (and)))
+"""
+
+
+def test_two_add_effects_in_one_instance_need_inequalities(tmp_path):
+    """`deal` adds has(p1,i1) and has(p2,i2): one instance when p1 = p2 (or i1 = i2)."""
+    loose = _load(tmp_path, DEAL.format(extra=""), DEAL_PROBLEM)
+    assert synthesize(loose) == ()
+    bits = StateSpace.build(loose).bit_matrix()
+    ann = [loose.index["has(ann,x)"], loose.index["has(ann,y)"]]
+    assert bits[:, ann].all(axis=1).any()  # the oracle agrees: ann can hold both items
+
+    strict = _load(tmp_path, DEAL.format(extra="(not (= ?p1 ?p2)) (not (= ?i1 ?i2))"), DEAL_PROBLEM)
+    assert {str(i) for i in synthesize(strict)} == {"{has(?x,?y), empty(?x)}", "{has(?y,?x), free(?x)}"}
+    groups = invariant_constraints(strict)
+    assert len(groups) == 4 and _violations(strict, StateSpace.build(strict).bit_matrix(), groups) == []
+
+    half = _load(tmp_path, DEAL.format(extra="(not (= ?p1 ?p2))"), DEAL_PROBLEM)
+    assert {str(i) for i in synthesize(half)} == {"{has(?x,?y), empty(?x)}"}
+
+
+SWAP = """(define (domain swap)
+  (:requirements :strips :typing :equality)
+  (:types person item)
+  (:predicates (has ?p - person ?i - item) (tick))
+  (:action swap
+    :parameters (?p1 ?p2 - person ?i1 ?i2 - item)
+    :precondition (and (has ?p1 ?i1) (has ?p2 ?i2))
+    :effect (and (not (has ?p1 ?i1)) (not (has ?p2 ?i2)) (has ?p1 ?i2) (has ?p2 ?i1)))
+  (:action copy
+    :parameters (?p1 ?p2 - person ?i - item)
+    :precondition (and (has ?p1 ?i) (tick) (= ?p1 ?p2))
+    :effect (and (not (has ?p1 ?i)) (has ?p2 ?i))))
+"""
+
+
+def test_coinciding_effects_and_equality_preconditions(tmp_path):
+    """With p1 = p2, `swap` could only add two atoms of one instance from a state that already
+    had two; `copy` is balanced only through its equality precondition."""
+    problem = """(define (problem swap-1) (:domain swap)
+      (:objects ann bob cat - person x y z - item)
+      (:init (has ann x) (has bob y) (has cat z) (tick)) (:goal (and)))"""
+    t = _load(tmp_path, SWAP, problem)
+    assert {str(i) for i in synthesize(t)} == {"{has(?x,?y)}", "{has(?y,?x)}"}
+    groups = invariant_constraints(t)
+    assert len(groups) == 6
+    assert _violations(t, StateSpace.build(t).bit_matrix(), groups) == []
+
+
+NEG = """(define (domain colours)
+  (:requirements :strips :typing :negative-preconditions)
+  (:types thing)
+  (:constants lamp - thing)
+  (:predicates (red ?t - thing) (green ?t - thing))
+  (:action recolour-red :parameters (?t - thing)
+    :precondition (green ?t) :effect (and (not (green ?t)) (red ?t)))
+  (:action recolour-green :parameters (?t - thing)
+    :precondition (red ?t) :effect (and (not (red ?t)) (green ?t)))
+  (:action paint-red :parameters (?t - thing)
+    :precondition ({guard}) :effect (red ?t))
+  (:action paint-lamp-green :parameters (?t - thing)
+    :precondition (and (not (red lamp))) :effect (green lamp))
+  (:action wash :parameters (?t - thing)
+    :precondition (and) :effect (and (not (red ?t)) (not (green ?t)))))
+"""
+
+
+def test_negative_preconditions_cover_an_instance(tmp_path):
+    """`paint-red` and `paint-lamp-green` are balanced only because they deny the other atom."""
+    problem = """(define (problem colours-1) (:domain colours)
+      (:objects box - thing) (:init (red box)) (:goal (and)))"""
+    t = _load(tmp_path, NEG.format(guard="not (green ?t)"), problem)
+    assert {str(i) for i in synthesize(t)} == {"{red(?x), green(?x)}"}
+    groups = invariant_constraints(t)
+    assert {c.source: c.kind for c in groups} == {
+        "{red(?x), green(?x)} for ?x=lamp": "at_most_one",
+        "{red(?x), green(?x)} for ?x=box": "at_most_one",  # wash can empty it
+    }
+    assert _violations(t, StateSpace.build(t).bit_matrix(), groups) == []
+
+    unguarded = _load(tmp_path, NEG.format(guard="and"), problem)
+    assert synthesize(unguarded) == ()
+    bits = StateSpace.build(unguarded).bit_matrix()
+    assert bits[:, [unguarded.index["red(box)"], unguarded.index["green(box)"]]].all(axis=1).any()
+
+
+TABLES_LOSE = """(define (domain tables)
+  (:requirements :strips :typing)
+  (:types item table)
+  (:predicates (on-table ?i - item ?t - table) (robot-gripping ?i - item) (robot-gripper-empty))
+  (:action pick-up :parameters (?i - item ?t - table)
+    :precondition (and (on-table ?i ?t) (robot-gripper-empty))
+    :effect (and (not (on-table ?i ?t)) (not (robot-gripper-empty)) (robot-gripping ?i)))
+  (:action put-down :parameters (?i - item ?t - table)
+    :precondition (robot-gripping ?i)
+    :effect (and (on-table ?i ?t) (robot-gripper-empty) (not (robot-gripping ?i))))
+  (:action throw-away :parameters (?i - item)
+    :precondition (robot-gripping ?i)
+    :effect (and (not (robot-gripping ?i)) (robot-gripper-empty))))
+"""
+
+
+def test_exactly_one_needs_a_replacing_add(tmp_path):
+    problem = """(define (problem lose) (:domain tables)
+      (:objects cup mug - item t1 t2 - table)
+      (:init (on-table cup t1) (on-table mug t2) (robot-gripper-empty)) (:goal (and)))"""
+    t = _load(tmp_path, TABLES_LOSE, problem)
+    kinds = {c.source: c.kind for c in invariant_constraints(t)}
+    assert kinds == {
+        "{on-table(?x,?y), robot-gripping(?x)} for ?x=cup": "at_most_one",  # throw-away empties it
+        "{on-table(?x,?y), robot-gripping(?x)} for ?x=mug": "at_most_one",
+        "{robot-gripping(?x), robot-gripper-empty()}": "exactly_one",
+    }
+
+
+def test_overcrowded_initial_instances_are_excluded(tmp_path):
+    domain = problem_paths("tables", "p01")[0]
+    problem = """(define (problem crowded) (:domain tables)
+      (:objects cup mug - item t1 t2 - table)
+      (:init (on-table cup t1) (on-table cup t2) (on-table mug t2) (robot-gripper-empty)) (:goal (and)))"""
+    (tmp_path / "p.pddl").write_text(problem)
+    t = load_task(domain, tmp_path / "p.pddl")
+    inv = next(i for i in synthesize(t) if i.part("on-table") is not None)
+    assert inv.excluded == (("cup",),)
+    groups = invariant_constraints(t)
+    assert {c.source for c in groups} == {
+        "{on-table(?x,?y), robot-gripping(?x)} for ?x=mug",
+        "{robot-gripping(?x), robot-gripper-empty()}",
+    }
+    assert _violations(t, StateSpace.build(t).bit_matrix(), groups) == []
+
+
+def test_candidate_cap_bounds_the_search():
+    t = task("blocksworld", "p03")
+    assert synthesize(t, max_candidates=0) == ()
+    few = synthesize(t, max_candidates=12)
+    assert set(few) <= set(synthesize(t))
+
+
+# ---------------------------------------------------------------- random domains (BFS oracle)
+
+
+def _random_task(rng: random.Random, tmp: Path):
+    """A small random STRIPS task with types, constants, (in)equalities and negative literals."""
+    hier = rng.random() < 0.4
+    types = ["ta", "tb", "tc"] if hier else (["ta", "tb"] if rng.random() < 0.5 else ["ta"])
+
+    def sub(t: str, anc: str) -> bool:
+        return t == anc or (hier and anc == "tc")
+
+    objs = {t: [f"{t}{i}" for i in range(rng.randint(1, 3))] for t in types}
+    consts = {"ka": types[0]} if rng.random() < 0.3 else {}
+    preds = [(f"p{i}", [rng.choice(types) for _ in range(rng.choice([0, 1, 1, 2, 2]))]) for i in range(rng.randint(2, 4))]
+    actions = []
+    for n in range(rng.randint(1, 4)):
+        params = [(f"?v{j}", rng.choice(types)) for j in range(rng.randint(1, 3))]
+
+        def atom():
+            p, ts = rng.choice(preds)
+            args = []
+            for t in ts:
+                pool = [v for v, vt in params if sub(vt, t)] + [k for k, kt in consts.items() if sub(kt, t)]
+                if not pool:
+                    return None
+                args.append(rng.choice(pool))
+            return f"({' '.join([p, *args])})"
+
+        pre = [a if rng.random() < 0.75 else f"(not {a})" for a in (atom() for _ in range(rng.randint(0, 3))) if a]
+        if len(params) >= 2 and rng.random() < 0.4:
+            (a, ta), (b, tb) = rng.sample(params, 2)
+            if sub(ta, tb) or sub(tb, ta):
+                pre.append(f"(not (= {a} {b}))" if rng.random() < 0.8 else f"(= {a} {b})")
+        eff = [a for a in (atom() for _ in range(rng.randint(1, 2))) if a]
+        eff += [f"(not {a})" for a in (atom() for _ in range(rng.randint(0, 2))) if a]
+        eff += [f"(not {a})" for a in pre if not a.startswith("(not") and rng.random() < 0.5]
+        if eff:
+            ps = " ".join(f"{v} - {t}" for v, t in params)
+            actions.append(f"(:action a{n} :parameters ({ps}) :precondition (and {' '.join(pre)}) :effect (and {' '.join(eff)}))")
+    if not actions:
+        return None
+    decl = "ta tb - tc tc" if hier else " ".join(types)
+    cdecl = f"(:constants {' '.join(f'{k} - {t}' for k, t in consts.items())})" if consts else ""
+    pdecl = " ".join("(" + " ".join([p, *(f"?a{j} - {t}" for j, t in enumerate(ts))]) + ")" for p, ts in preds)
+    domain = f"""(define (domain r) (:requirements :strips :typing :negative-preconditions :equality)
+      (:types {decl}) {cdecl} (:predicates {pdecl}) {' '.join(actions)})"""
+    every = {**{o: t for t, os in objs.items() for o in os}, **consts}
+    ground = [
+        f"({' '.join([p, *combo])})"
+        for p, ts in preds
+        for combo in itertools.product(*[[o for o, ot in every.items() if sub(ot, t)] for t in ts])
+    ]
+    odecl = " ".join(f"{o} - {t}" for t, os in objs.items() for o in os)
+    init = " ".join(g for g in ground if rng.random() < 0.3)
+    problem = f"(define (problem q) (:domain r) (:objects {odecl}) (:init {init}) (:goal (and)))"
+    try:
+        t = _load(tmp, domain, problem)
+    except Exception:  # the generator may write PDDL the parser rejects; skip those
+        return None
+    return t if t.n_features <= 16 else None
+
+
+def test_random_domains_are_sound(tmp_path):
+    rng = random.Random(20090101)
+    checked = with_groups = 0
+    while checked < 150:
+        t = _random_task(rng, tmp_path)
+        if t is None:
+            continue
+        checked += 1
+        groups = invariant_constraints(t)
+        with_groups += bool(groups)
+        bad = _violations(t, StateSpace.build(t, max_states=100_000).bit_matrix(), groups)
+        assert bad == [], f"{bad}\n{(tmp_path / 'domain.pddl').read_text()}\n{(tmp_path / 'problem.pddl').read_text()}"
+    assert with_groups > 30
+
+
+# ---------------------------------------------------------------- Fast Downward oracle
+
+
+def _fd_groups(domain_path: str, problem_path: str, tmp: Path) -> list[list[str]]:
+    """Fast Downward's finite-domain variables and mutex groups as lists of our atom names."""
+    import fast_downward.translate  # noqa: F401  (the dev extra must provide it)
+
+    sas = tmp / "out.sas"
+    cmd = [sys.executable, "-m", "fast_downward.translate", domain_path, problem_path, "--sas-file", str(sas),
+           "--full-encoding", "--keep-unimportant-variables"]
+    done = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp, timeout=300)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    lines = sas.read_text().splitlines()
+    variables: list[list[str]] = []
+    mutexes: list[list[tuple[int, int]]] = []
+    i = 0
+    while i < len(lines):
+        if lines[i] == "begin_variable":
+            n = int(lines[i + 3])
+            variables.append(lines[i + 4 : i + 4 + n])
+            i += 4 + n
+        elif lines[i] == "begin_mutex_group":
+            n = int(lines[i + 1])
+            mutexes.append([tuple(map(int, ln.split())) for ln in lines[i + 2 : i + 2 + n]])
+            i += 2 + n
+        else:
+            i += 1
+
+    def name(value: str) -> str | None:  # `NegatedAtom ...` and `<none of those>` are not atoms
+        return value[len("Atom ") :].replace(" ", "") if value.startswith("Atom ") else None
+
+    groups = [[n for v in values if (n := name(v))] for values in variables]
+    groups += [[n for var, val in m if (n := name(variables[var][val]))] for m in mutexes]
+    return [g for g in groups if len(g) > 1]
+
+
+def _uncovered(t, fd: list[list[str]], dead: set[str]) -> list[tuple[str, str]]:
+    pairs = {frozenset(p) for c in invariant_constraints(t) for p in itertools.combinations(c.atoms, 2)}
+    out = set()
+    for g in fd:
+        for a, b in itertools.combinations(g, 2):
+            if a not in t.index or b not in t.index:
+                raise AssertionError(f"Fast Downward atom {a} or {b} is not a feature of {t.name}")
+            if frozenset((a, b)) not in pairs and a not in dead and b not in dead:
+                out.add(tuple(sorted((a, b))))
+    return sorted(out)
+
+
+def _dead(t, bits: np.ndarray) -> set[str]:
+    return {t.features[i] for i in np.flatnonzero(~bits.any(axis=0))}
+
+
+@pytest.mark.parametrize("domain,problem", shipped_problems())
+def test_fast_downward_mutex_pairs_are_covered(domain, problem, tmp_path):
+    t = task(domain, problem)
+    fd = _fd_groups(*problem_paths(domain, problem), tmp_path)
+    assert fd, "Fast Downward found no groups"
+    dead = set() if (domain, problem) in LARGE else _dead(t, space(domain, problem).bit_matrix())
+    assert _uncovered(t, fd, dead) == []
+
+
+def test_fast_downward_pairs_on_random_domains(tmp_path):
+    rng = random.Random(7)
+    checked = 0
+    while checked < 40:
+        t = _random_task(rng, tmp_path)
+        if t is None:
+            continue
+        checked += 1
+        fd = _fd_groups(t.domain_path, t.problem_path, tmp_path)
+        dead = _dead(t, StateSpace.build(t, max_states=100_000).bit_matrix())
+        missed = _uncovered(t, fd, dead)
+        assert missed == [], f"{missed}\n{(tmp_path / 'domain.pddl').read_text()}"
