@@ -7,17 +7,16 @@ import sys
 import numpy as np
 
 from fss_sat.cli.common import add_task_args, console, progress_bar, task_from
-from fss_sat.errors import InputError
 from fss_sat.io import read_probabilities, read_states, write_states
+from fss_sat.registry import SamplerSpec, TrainingData, make_sampler
 
-SAMPLERS = ("threshold", "greedy", "maxsat", "exact")
 
 
 def register(sub) -> None:
     p = sub.add_parser("sample", help="turn per-frame probabilities into states")
     add_task_args(p)
     p.add_argument("--probs", required=True, metavar="P.csv|P.jsonl", help="Probabilities CSV or JSONL")
-    p.add_argument("--sampler", default="maxsat", help=f"one of {', '.join(SAMPLERS)} (default maxsat)")
+    p.add_argument("--sampler", default="maxsat", help="threshold, greedy, maxsat, exact, ... (default maxsat)")
     p.add_argument("--backend", default="cpsat", choices=("rc2", "cpsat"), help="MaxSAT backend")
     p.add_argument("--threshold", type=float, default=0.5)
     p.add_argument("--timeout", type=float, default=10.0, help="MaxSAT seconds per frame")
@@ -28,26 +27,12 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def make_sampler(task, args, ref_states):
-    from fss_sat.samplers import ExactSampler, GreedyCoocSampler, MaxSatSampler, ThresholdSampler
-
-    name = args.sampler
-    if name == "threshold":
-        return ThresholdSampler(task, threshold=args.threshold)
-    if name == "greedy":
-        return GreedyCoocSampler(task, threshold=args.threshold).fit(ref_states)
-    if name == "maxsat":
-        return MaxSatSampler(task, backend=args.backend, rules=args.rules, threshold=args.threshold, timeout=args.timeout).fit(ref_states)
-    if name == "exact":
-        return ExactSampler(task, threshold=args.threshold).fit()
-    raise InputError(f"unknown sampler '{name}': choose from {', '.join(SAMPLERS)}")
-
-
 def run(args) -> int:
     task = task_from(args)
     P = read_probabilities(task, args.probs, missing=args.missing)
     ref = read_states(task, args.cooc_states) if args.cooc_states else None
-    sampler = make_sampler(task, args, ref)
+    spec = SamplerSpec(threshold=args.threshold, backend=args.backend, rules=args.rules, timeout=args.timeout)
+    sampler = make_sampler(args.sampler, task, spec, TrainingData(states=ref))
     out = np.zeros(P.shape, dtype=bool)
     chunk = 50
     timed_out = 0

@@ -293,7 +293,7 @@ class _Checker:
         """Success conditions for add effect `e` under pattern `rep` (monotone under coarsening)."""
         ae = self.ground(e, rep)
         pos = {self.ground(a, rep) for a in sch.pos}
-        if True:  # already true: the instance's only true atom stays the same
+        if ae in pos:  # already true: the instance's only true atom stays the same
             return True
         theta = self.inst(e, rep)
         for d in self.rel(sch.delete):  # a true atom of the same instance is removed

@@ -1,0 +1,85 @@
+"""Named sampler factories shared by `fss-sat sample`, `fss-sat bench` and the benchmarks.
+
+A factory takes the task, a `SamplerSpec` (threshold, backend, rules, timeout) and optional
+training data (ground-truth states and the estimator's probabilities on them) and returns a
+fitted sampler. Other modules add entries with `register_sampler`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from fss_sat.domain import Task
+from fss_sat.errors import InputError
+from fss_sat.samplers.base import Sampler
+
+
+@dataclass(frozen=True, slots=True)
+class SamplerSpec:
+    """Options common to every named sampler."""
+
+    threshold: float = 0.5
+    backend: str = "cpsat"
+    rules: str | None = None
+    timeout: float | None = 10.0
+    seed: int = 0
+
+
+@dataclass(frozen=True, slots=True)
+class TrainingData:
+    """Ground-truth states (bool N x F) and, where available, the estimator's probabilities on them."""
+
+    states: np.ndarray | None = None
+    probs: np.ndarray | None = None
+
+
+Factory = Callable[[Task, SamplerSpec, TrainingData], Sampler]
+_REGISTRY: dict[str, Factory] = {}
+
+
+def register_sampler(name: str, factory: Factory) -> None:
+    _REGISTRY[name] = factory
+
+
+def sampler_names() -> tuple[str, ...]:
+    _load_builtin()
+    return tuple(_REGISTRY)
+
+
+def make_sampler(name: str, task: Task, spec: SamplerSpec | None = None, train: TrainingData | None = None) -> Sampler:
+    """A fitted sampler by name; `InputError` listing the choices for an unknown name."""
+    _load_builtin()
+    if name not in _REGISTRY:
+        raise InputError(f"unknown sampler '{name}': choose from {', '.join(_REGISTRY)}")
+    return _REGISTRY[name](task, spec or SamplerSpec(), train or TrainingData())
+
+
+_loaded = False
+
+
+def _load_builtin() -> None:
+    global _loaded
+    if _loaded:
+        return
+    _loaded = True
+    from fss_sat.samplers import ExactSampler, GreedyCoocSampler, MaxSatSampler, ThresholdSampler
+
+    register_sampler("threshold", lambda t, s, d: ThresholdSampler(t, threshold=s.threshold))
+    register_sampler("greedy", lambda t, s, d: GreedyCoocSampler(t, threshold=s.threshold).fit(d.states))
+    register_sampler(
+        "maxsat",
+        lambda t, s, d: MaxSatSampler(t, backend=s.backend, rules=s.rules, threshold=s.threshold, timeout=s.timeout).fit(d.states),
+    )
+    register_sampler("exact", lambda t, s, d: ExactSampler(t, threshold=s.threshold).fit())
+    for module in _PLUGINS:
+        try:
+            __import__(module)
+        except ImportError:  # optional extras (torch) not installed
+            pass
+
+
+#: modules that call `register_sampler` on import (optional features)
+_PLUGINS: list[str] = []
