@@ -82,4 +82,4 @@ def _load_builtin() -> None:
 
 
 #: modules that call `register_sampler` on import (optional features)
-_PLUGINS: list[str] = []
+_PLUGINS: list[str] = ["fss_sat.samplers.neural"]

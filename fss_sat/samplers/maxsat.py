@@ -186,7 +186,8 @@ class MaxSatSampler(Sampler):
     all sound ones), `threshold`, `timeout` (seconds per frame, None for no limit), `scale`
     (integer weight units per nat, at least 1e6 for the exactness bound), `cycles` ("lazy" or
     "eager"), `cycle_encoding` for eager bans, `marginal_samples` (perturb-and-MAP draws when the
-    task is too large to enumerate) and `max_states` (enumeration cap for exact marginals).
+    task is too large to enumerate), `max_states` (enumeration cap for exact marginals) and
+    `fast_path` (skip the solver when the thresholded state is already valid).
     """
 
     def __init__(
@@ -203,6 +204,7 @@ class MaxSatSampler(Sampler):
         marginal_samples: int = 64,
         max_states: int = 200_000,
         random_state: Any = 0,
+        fast_path: bool = True,
     ) -> None:
         super().__init__(task, threshold=threshold)
         self.backend = backend
@@ -214,6 +216,7 @@ class MaxSatSampler(Sampler):
         self.marginal_samples = marginal_samples
         self.max_states = max_states
         self.random_state = random_state
+        self.fast_path = fast_path
 
     # ---------------------------------------------------------------- fitting
     def fit(self, states: np.ndarray | None = None, *, constraints: tuple[Constraint, ...] | None = None) -> MaxSatSampler:
@@ -277,7 +280,7 @@ class MaxSatSampler(Sampler):
         """(state, timed_out, fast_path) for one frame of integer weights."""
         greedy = weights > 0
         lits = [int(i + 1) if g else -int(i + 1) for i, g in enumerate(greedy)]
-        if self._feas.feasible(lits) and self._cycle_in(greedy) is None:
+        if self.fast_path and self._feas.feasible(lits) and self._cycle_in(greedy) is None:
             return greedy, False, True
         deadline = None if self.timeout is None else time.perf_counter() + self.timeout
         while True:
