@@ -129,16 +129,25 @@ class _CpSatBackend:
     #: and helps on large ones (blocksworld 12: 18 ms median without it, 8 ms with it)
     PRESOLVE_MIN_VARS = 200
 
-    def __init__(self, clauses: list[list[int]], n_vars: int, n_features: int) -> None:
+    def __init__(self, enc: Encoding) -> None:
         from ortools.sat.python import cp_model
 
         self._cp = cp_model
-        self.presolve = n_vars >= self.PRESOLVE_MIN_VARS
-        self.n_features = n_features
+        self.n_features = enc.n_features
         self.model = cp_model.CpModel()
-        self.x = [self.model.NewBoolVar(f"v{i + 1}") for i in range(n_vars)]
-        for c in clauses:
-            self.add_hard(c)
+        self.x = [self.model.NewBoolVar(f"v{i + 1}") for i in range(enc.n_vars)]
+        # cardinality groups as native AtMostOne / ExactlyOne (no auxiliaries), the rest as clauses
+        n_vars = enc.n_features
+        for g in enc.groups:
+            c = enc.constraints[g.constraint]
+            if c.kind in ("at_most_one", "exactly_one"):
+                lits = [self.x[enc.var(a) - 1] for a in c.atoms]
+                (self.model.AddExactlyOne if c.kind == "exactly_one" else self.model.AddAtMostOne)(lits)
+            else:
+                for cl in enc.clauses[g.start : g.end]:
+                    self.add_hard(list(cl))
+                    n_vars = max(n_vars, max(abs(v) for v in cl))
+        self.presolve = n_vars >= self.PRESOLVE_MIN_VARS
 
     def _lit(self, lit: int):
         v = self.x[abs(lit) - 1]
@@ -243,8 +252,10 @@ class MaxSatSampler(Sampler):
         clauses = [list(c) for c in base.clauses]
         self._solver_encoding = base
         self._feas = _Feasibility(clauses)
-        cls = _RC2Backend if self.backend == "rc2" else _CpSatBackend
-        self._backend = cls(clauses, base.n_vars, self.task.n_features)
+        if self.backend == "rc2":
+            self._backend = _RC2Backend(clauses, base.n_vars, self.task.n_features)
+        else:
+            self._backend = _CpSatBackend(base)
         self.cycle_bans_: list[tuple[str, ...]] = []
         self._ban_keys: set[tuple[str, ...]] = set()
         self._exact = None
