@@ -150,7 +150,8 @@ def test_gripper_containers_realrobot_groups():
     sets = _atom_sets(invariant_constraints(g))
     assert sets[frozenset(f"at-robby({r})" for r in g.objects_of(("room",)))] == "exactly_one"
     for b in g.objects_of(("ball",)):
-        atoms = [*(f"at({b},{r})" for r in g.objects_of(("room",))), *(f"carry({b},{h})" for h in g.objects_of(("gripper",)))]
+        rooms, hands = g.objects_of(("room",)), g.objects_of(("gripper",))
+        atoms = [*(f"at({b},{r})" for r in rooms), *(f"carry({b},{h})" for h in hands)]
         assert sets[frozenset(atoms)] == "exactly_one"
     c = task("containers", "p03")
     assert {str(i) for i in synthesize(c)} == {"{in(?x,?y), loose(?x)}", "{in(?y,?x), empty(?x)}"}
@@ -251,6 +252,32 @@ def test_coinciding_effects_and_equality_preconditions(tmp_path):
     groups = invariant_constraints(t)
     assert len(groups) == 6
     assert _violations(t, StateSpace.build(t).bit_matrix(), groups) == []
+
+
+RING = """(define (domain ring)
+  (:requirements :strips :typing :negative-preconditions :equality)
+  (:types thing)
+  (:predicates (bell) (token ?t - thing))
+  (:action ring :parameters (?a ?b ?c - thing)
+    :precondition (and (token ?a) (token ?c))
+    :effect (and (bell) (token ?b) (not (token ?a))))
+  (:action jam :parameters (?a ?b ?c - thing)
+    :precondition (and (token ?a) (not (token ?b)) (= ?a ?b))
+    :effect (token ?c)))
+"""
+
+
+def test_heavy_binding_hidden_behind_an_inconsistent_finest_pattern(tmp_path):
+    """With a != c the precondition needs two tokens, impossible under {token(?x)}; only a = c is
+    applicable, and then `ring` adds bell() and token(b) together, so {bell(), token(?x)} fails.
+    `jam` would add a second token, but its precondition contradicts itself."""
+    problem = """(define (problem ring-1) (:domain ring)
+      (:objects t1 t2 - thing) (:init (token t1)) (:goal (and)))"""
+    t = _load(tmp_path, RING, problem)
+    assert {str(i) for i in synthesize(t)} == {"{token(?x)}"}
+    bits = StateSpace.build(t).bit_matrix()
+    assert bits[:, [t.index["bell()"], t.index["token(t2)"]]].all(axis=1).any()
+    assert _violations(t, bits, invariant_constraints(t)) == []
 
 
 NEG = """(define (domain colours)
@@ -356,7 +383,8 @@ def _random_task(rng: random.Random, tmp: Path):
 
     objs = {t: [f"{t}{i}" for i in range(rng.randint(1, 3))] for t in types}
     consts = {"ka": types[0]} if rng.random() < 0.3 else {}
-    preds = [(f"p{i}", [rng.choice(types) for _ in range(rng.choice([0, 1, 1, 2, 2]))]) for i in range(rng.randint(2, 4))]
+    arity = [rng.choice([0, 1, 1, 2, 2]) for _ in range(rng.randint(2, 4))]
+    preds = [(f"p{i}", [rng.choice(types) for _ in range(n)]) for i, n in enumerate(arity)]
     actions = []
     for n in range(rng.randint(1, 4)):
         params = [(f"?v{j}", rng.choice(types)) for j in range(rng.randint(1, 3))]
@@ -381,7 +409,8 @@ def _random_task(rng: random.Random, tmp: Path):
         eff += [f"(not {a})" for a in pre if not a.startswith("(not") and rng.random() < 0.5]
         if eff:
             ps = " ".join(f"{v} - {t}" for v, t in params)
-            actions.append(f"(:action a{n} :parameters ({ps}) :precondition (and {' '.join(pre)}) :effect (and {' '.join(eff)}))")
+            body = f":precondition (and {' '.join(pre)}) :effect (and {' '.join(eff)})"
+            actions.append(f"(:action a{n} :parameters ({ps}) {body})")
     if not actions:
         return None
     decl = "ta tb - tc tc" if hier else " ".join(types)
