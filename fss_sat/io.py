@@ -94,15 +94,9 @@ def _parse_csv(
 
 
 def _prob_cell(cell: str, where: str) -> float:
-    try:
-        p = float(cell)
-    except ValueError:
-        raise InputError(f"{where}: value '{cell.strip()}' is not a number") from None
-    if math.isnan(p):
-        raise InputError(f"{where}: value is NaN")
-    if not 0.0 <= p <= 1.0:
-        raise InputError(f"{where}: probability {p} is outside [0, 1]")
-    return p
+    from fss_sat.features import check_probability
+
+    return check_probability(cell.strip(), where=where)
 
 
 def _state_cell(cell: str, where: str) -> float:
