@@ -1,0 +1,118 @@
+"""`fss-sat explain DOMAIN PROBLEM --state "atom atom ..." | --state-file S.csv [--row N] [--json]`."""
+
+from __future__ import annotations
+
+from fss_sat.cli.common import add_task_args, console, print_json, task_from
+from fss_sat.debug import Explanation, explain
+from fss_sat.errors import InputError
+from fss_sat.io import read_states
+
+
+def register(sub) -> None:
+    p = sub.add_parser("explain", help="why a state is invalid: violated constraints, minimum flips, core")
+    add_task_args(p)
+    p.add_argument(
+        "--state", metavar='"ATOM ATOM ..."', help="the true atoms, separated by spaces (no spaces inside an atom)"
+    )
+    p.add_argument("--state-file", metavar="STATES.csv", help="read the state from a States CSV")
+    p.add_argument("--row", type=int, metavar="N", help="0-based data row of --state-file (default: its only row)")
+    p.add_argument("--rules", default=None, help="constraint rules (default: all sound ones)")
+    p.add_argument(
+        "--max-states", type=int, default=200_000, help="BFS cap for the reachability check (default %(default)s)"
+    )
+    p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    if args.row is not None and not args.state_file:
+        raise InputError("--row needs --state-file")
+    if (args.state is None) == (args.state_file is None):
+        raise InputError("give exactly one of --state or --state-file")
+    if args.max_states < 1:
+        raise InputError(f"--max-states must be positive, got {args.max_states}")
+    task = task_from(args)
+    if args.state is not None:
+        state = args.state.split()
+        broken = [a for a in state if a.count("(") != a.count(")")]
+        if broken:
+            raise InputError(
+                f"--state: '{broken[0]}' is not a whole atom; atoms are separated by spaces, "
+                "so write them without inner spaces, e.g. on(a,b)"
+            )
+    else:
+        rows = read_states(task, args.state_file)
+        if args.row is None:
+            if rows.shape[0] != 1:
+                raise InputError(f"{args.state_file}: {rows.shape[0]} rows; choose one with --row N")
+            state = rows[0]
+        elif not 0 <= args.row < rows.shape[0]:
+            raise InputError(f"{args.state_file}: --row {args.row} is out of range [0, {rows.shape[0]})")
+        else:
+            state = rows[args.row]
+    ex = explain(task, state, rules=args.rules, max_states=args.max_states)
+    if args.json:
+        print_json(ex.to_json())
+    else:
+        render(ex)
+    return 0
+
+
+def render(ex: Explanation) -> None:
+    """Rich tables for humans: verdict, violated constraints, minimum flips, core."""
+    from rich.table import Table
+
+    out = console()
+    if ex.check == "bfs":
+        how = "reachable from :init (BFS)" if ex.valid else "not reachable from :init (BFS)"
+    else:
+        how = ("satisfies" if ex.valid else "violates") + " the constraints (no BFS: more than --max-states states)"
+    head = Table(title=f"{ex.task}: state is {'VALID' if ex.valid else 'INVALID'}", show_header=False)
+    head.add_column("")
+    head.add_column("")
+    head.add_row("true atoms", " ".join(ex.state) or "(none)")
+    head.add_row("check", how)
+    broken = "all satisfied" if ex.satisfies_constraints else f"{len(ex.violated)} violated"
+    head.add_row("constraints", f"{ex.n_constraints}, {broken}")
+    out.print(head)
+    if ex.violated:
+        t = Table(title="violated constraints")
+        t.add_column("rule")
+        t.add_column("source")
+        t.add_column("atoms")
+        for v in ex.violated:
+            t.add_row(v.rule, v.source, " ".join(v.atoms))
+        out.print(t)
+    if ex.min_flips:
+        before = set(ex.state)
+        t = Table(title=f"minimum flips ({len(ex.min_flips)}) to satisfy the constraints")
+        t.add_column("atom")
+        t.add_column("now", justify="center")
+        t.add_column("after", justify="center")
+        for a in ex.min_flips:
+            t.add_row(a, "1" if a in before else "0", "0" if a in before else "1")
+        out.print(t)
+        if ex.flipped_reachable is True:
+            out.print("the repaired state is reachable")
+        elif ex.flipped_reachable is False:
+            out.print(
+                "the repaired state satisfies the constraints but is NOT reachable: the constraints are incomplete here"
+            )
+    elif not ex.valid:
+        out.print("no constraint is violated, yet the state is not reachable: the constraints are incomplete here")
+    if ex.nearest_reachable_flips is not None:
+        before = set(ex.state)
+        t = Table(title=f"minimum flips ({len(ex.nearest_reachable_flips)}) to a reachable state (BFS)")
+        t.add_column("atom")
+        t.add_column("now", justify="center")
+        t.add_column("after", justify="center")
+        for a in ex.nearest_reachable_flips:
+            t.add_row(a, "1" if a in before else "0", "0" if a in before else "1")
+        out.print(t)
+    if ex.mus:
+        t = Table(title="smallest conflict (MUS of constraints and state literals)")
+        t.add_column("kind")
+        t.add_column("member")
+        for m in ex.mus:
+            t.add_row(m.kind, m.describe())
+        out.print(t)
