@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 from fss_sat.errors import FssSatError
 
-COMMANDS = ("features", "states", "compile", "sample", "check", "explain")
+COMMANDS = ("features", "states", "compile", "sample", "check", "explain", "bench")
 
 
 class _Parser(argparse.ArgumentParser):

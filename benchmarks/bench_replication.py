@@ -1,0 +1,123 @@
+"""Replicate the seed paper's Figure 3 with synthetic VLM estimates, next to its reported numbers.
+
+Tables (simulated) and realrobot domains, `vlm` and `vlm-instruct` presets, samplers threshold
+(the raw "VLM" row), greedy (the paper's "cooc" FSS), maxsat and exact. Prints the full
+metrics table, then the relative changes against the raw estimator in the paper's form
+(micro-AUC: greedy -2.87% / -1.82% sim, -2.9% / -2.96% real; validity: raw below 5.1%,
+cooc "by hundreds of percent"), with the per-seed spread of greedy's AUC change, and says
+which effects the synthetic setup reproduces.
+
+Run: python benchmarks/bench_replication.py [--seeds 0,1,2] [--frames 300] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from fss_sat.cli.cmd_bench import BenchConfig, default_domains_dir, markdown_table, resolve_problems, run_bench
+
+#: the seed paper's reported relative change of micro-average AUC for "cooc" vs the raw VLM (%)
+PAPER_AUC_CHANGE = {
+    ("tables", "vlm"): -2.87,
+    ("tables", "vlm-instruct"): -1.82,
+    ("realrobot", "vlm"): -2.9,
+    ("realrobot", "vlm-instruct"): -2.96,
+}
+SIM = {"tables": "simulated (tables)", "realrobot": "real robot (realrobot)"}
+
+
+def rel(new: float, old: float) -> float:
+    return float("inf") if old == 0 else 100.0 * (new - old) / old
+
+
+def pct(x: float) -> str:
+    return "+inf" if x == float("inf") else f"{x:+.2f}%"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seeds", default="0,1,2")
+    ap.add_argument("--frames", type=int, default=300, help="test frames per seed")
+    ap.add_argument("--train-frames", type=int, default=1000)
+    ap.add_argument("--problems", default="tables/p03,realrobot/p03")
+    ap.add_argument("--quick", action="store_true", help="1 seed, 100 frames")
+    args = ap.parse_args()
+    seeds = (0,) if args.quick else tuple(int(s) for s in args.seeds.split(","))
+    frames = 100 if args.quick else args.frames
+    problems = resolve_problems([], args.problems.split(","), default_domains_dir())
+    cfg = BenchConfig(problems=problems, seeds=seeds, frames=frames, train_frames=args.train_frames)
+    report = run_bench(cfg)
+    print(f"## Metrics (pooled over seeds {','.join(map(str, seeds))}, {frames} test frames each)\n")
+    print(markdown_table(report))
+
+    rows = {(r.domain, r.estimator, r.sampler): r for r in report.rows}
+    # per-seed spread of greedy's AUC change (threshold and greedy are cheap to rerun)
+    spread: dict[tuple[str, str], list[float]] = {}
+    for s in seeds:
+        one = run_bench(BenchConfig(problems=problems, samplers=("threshold", "greedy"), seeds=(s,), frames=frames, train_frames=args.train_frames))
+        by = {(r.domain, r.estimator, r.sampler): r for r in one.rows}
+        for (d, e, smp), r in by.items():
+            if smp == "greedy":
+                spread.setdefault((d, e), []).append(rel(r.micro_pr_auc, by[d, e, "threshold"].micro_pr_auc))
+
+    print("## Relative change against the raw estimator (threshold sampler)\n")
+    print("| environment | estimator | paper: cooc micro-AUC | ours: greedy micro-AUC (pooled) | per-seed mean ± sd | "
+          "raw validity AUC | greedy validity AUC | ours: greedy validity AUC change | ours: greedy validity@0.5 change | "
+          "ours: maxsat micro-AUC | ours: maxsat validity AUC change |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    checks = {"auc_small_drop": [], "validity_hundreds": [], "raw_below_5_1": [], "maxsat_auc_up": []}
+    diffs: list[float] = []
+    for (d, e), paper in PAPER_AUC_CHANGE.items():
+        if (d, e, "threshold") not in rows:
+            continue
+        t, g, m = rows[d, e, "threshold"], rows[d, e, "greedy"], rows[d, e, "maxsat"]
+        auc = rel(g.micro_pr_auc, t.micro_pr_auc)
+        sd = np.array(spread.get((d, e), [auc]))
+        v_auc = rel(g.validity_auc, t.validity_auc)
+        v_at = rel(g.validity, t.validity)
+        checks["auc_small_drop"].append(-10.0 < auc < 0.0)
+        diffs.append(abs(auc - paper))
+        checks["validity_hundreds"].append(v_auc >= 100.0)
+        checks["raw_below_5_1"].append(t.validity_auc < 0.051)
+        checks["maxsat_auc_up"].append(m.micro_pr_auc > t.micro_pr_auc)
+        print(
+            f"| {SIM[d]} | {e} | {paper:+.2f}% | {pct(auc)} | {sd.mean():+.2f}% ± {sd.std():.2f} | {t.validity_auc:.3f} | "
+            f"{g.validity_auc:.3f} | {pct(v_auc)} | {pct(v_at)} | {pct(rel(m.micro_pr_auc, t.micro_pr_auc))} | "
+            f"{pct(rel(m.validity_auc, t.validity_auc))} |"
+        )
+    print("\n### Greedy's micro-AUC change vs the training walk that gives its co-occurrences\n")
+    sizes = (100, 300, 1000) if args.quick else (100, 200, 300, 500, 1000, 3000)
+    print("| environment | estimator | " + " | ".join(f"{n} frames" for n in sizes) + " |")
+    print("|---|---|" + "---:|" * len(sizes))
+    by_size = {}
+    for n in sizes:
+        one = run_bench(BenchConfig(problems=problems, samplers=("threshold", "greedy"), seeds=seeds, frames=frames, train_frames=n))
+        by_size[n] = {(r.domain, r.estimator, r.sampler): r for r in one.rows}
+    for (d, e) in PAPER_AUC_CHANGE:
+        if (d, e, "threshold") not in rows:
+            continue
+        cells = [pct(rel(by_size[n][d, e, "greedy"].micro_pr_auc, by_size[n][d, e, "threshold"].micro_pr_auc)) for n in sizes]
+        print(f"| {SIM[d]} | {e} | " + " | ".join(cells) + " |")
+    print("\nPaper, validity: raw VLM and VLM + instruct validity AUC below 5.1%; cooc and nn raise it by hundreds of percent.\n")
+    print("## Which effects the synthetic setup reproduces\n")
+    say = {
+        "auc_small_drop": "greedy co-occurrence FSS lowers micro-AUC slightly (a drop of under 10%)",
+        "validity_hundreds": "greedy raises validity AUC by hundreds of percent (at least +100%)",
+        "raw_below_5_1": "raw thresholded states are rarely valid (validity AUC below 5.1%)",
+        "maxsat_auc_up": "(beyond the paper) exact constrained marginals (maxsat/exact) raise micro-AUC above the raw estimator",
+    }
+    for k, v in checks.items():
+        verdict = "reproduced" if v and all(v) else ("partly" if any(v) else "not reproduced")
+        print(f"- {say[k]}: {verdict} ({sum(v)}/{len(v)} settings)")
+    if diffs:
+        worst = max(diffs)
+        verdict = "matched" if worst <= 1.5 else "not matched"
+        print(f"- the size of greedy's AUC change against the paper's: {verdict} (largest gap {worst:.2f} points);"
+              " it depends on how many canceled atoms are true, i.e. on the estimator's error structure"
+              " and on how well the training states cover the co-occurrences")
+
+
+if __name__ == "__main__":
+    main()

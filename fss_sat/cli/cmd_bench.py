@@ -1,0 +1,542 @@
+"""`fss-sat bench`: samplers x problems x estimator presets x seeds, the seed paper's Figure 3.
+
+For each problem, estimator and seed: a training walk and a separate test walk (seeded random
+walks with action failures) give ground truth; the synthetic estimator gives probabilities on
+both. Each sampler is built through the registry with `TrainingData(train states, train
+probs)` (greedy's co-occurrence comes from the training walk's true states, as in the paper),
+run on the test frames in chunks (`fss_sat.batch`), and scored with `fss_sat.metrics`.
+Metrics pool the test frames of all seeds. Prints a markdown table; `--json` writes the rows,
+`--plots` the precision-recall curves (Figure 3a/b) and validity bars (3c/d).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from fss_sat.errors import InputError, StateSpaceError
+
+DEFAULT_PROBLEMS = {
+    "tables": "p03",
+    "realrobot": "p03",
+    "blocksworld": "p04",
+    "gripper": "p02",
+    "hanoi": "p03",
+    "containers": "p03",
+}
+DEFAULT_SAMPLERS = ("threshold", "greedy", "maxsat", "exact")
+
+
+@dataclass(frozen=True, slots=True)
+class ProblemRef:
+    """A benchmark problem: its domain name, problem name and PDDL paths."""
+
+    domain: str
+    problem: str
+    domain_path: str
+    problem_path: str
+
+
+@dataclass(frozen=True, slots=True)
+class BenchConfig:
+    """One benchmark run. `estimators` holds preset names or `NoiseModel`s (named by `.name`)."""
+
+    problems: tuple[ProblemRef, ...]
+    estimators: tuple[Any, ...] = ("vlm", "vlm-instruct")
+    samplers: tuple[str, ...] = DEFAULT_SAMPLERS
+    seeds: tuple[int, ...] = (0, 1)
+    frames: int = 300
+    train_frames: int = 1000
+    fail_prob: float = 0.1
+    spec: Any = None  # SamplerSpec; None: SamplerSpec(rules=COMPLETE_RULES)
+    thresholds: tuple[float, ...] = ()  # () = metrics.THRESHOLDS
+    max_states: int = 200_000
+    chunk: int = 100
+    n_jobs: int | None = None
+    dask: str | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class BenchRow:
+    """One line of the table and of `--json`: exactly the keys of `ROW_KEYS`."""
+
+    domain: str
+    problem: str
+    estimator: str
+    sampler: str
+    micro_pr_auc: float
+    micro_roc_auc: float
+    validity: float
+    validity_auc: float
+    exact_match: float
+    hamming_acc: float
+    ll_gap: float
+    ms_median: float
+    ms_p95: float
+    frames: int
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in d.items()}
+
+
+#: the keys of every `--json` row, in order
+ROW_KEYS: tuple[str, ...] = tuple(f.name for f in fields(BenchRow))
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class BenchResult:
+    """A row with what the plots and notes need: pooled kept labels and scores, validity curve."""
+
+    row: BenchRow
+    labels: np.ndarray
+    scores: np.ndarray
+    validity_curve: np.ndarray
+    frames_per_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class ProblemNote:
+    """Per problem facts printed under the table."""
+
+    name: str
+    n_features: int
+    n_states: int | None
+    n_dead: int
+    validity_kind: str
+    ll_source: str
+    fraction_false: float
+    skipped: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class BenchReport:
+    results: tuple[BenchResult, ...]
+    notes: tuple[ProblemNote, ...]
+    seconds: float
+
+    @property
+    def rows(self) -> list[BenchRow]:
+        return [r.row for r in self.results]
+
+
+# ------------------------------------------------------------------ problems
+
+
+def default_domains_dir() -> Path:
+    """`./domains` when present, else the repository's `domains/` next to the package."""
+    here = Path("domains")
+    if here.is_dir():
+        return here
+    return Path(__file__).resolve().parents[2] / "domains"
+
+
+def resolve_problems(domains: Sequence[str], problems: Sequence[str] | None, domains_dir: Path) -> tuple[ProblemRef, ...]:
+    """Problems from `--domains` and `--problems` items `pNN`, `domain/pNN` or `domain:N[xM]` (generated)."""
+    out: list[ProblemRef] = []
+    qualified: dict[str, list[str]] = {}
+    plain: list[str] = []
+    for item in problems or ():
+        if "/" in item or ":" in item:
+            dom = item.split("/" if "/" in item else ":", 1)[0]
+            qualified.setdefault(dom, []).append(item)
+        else:
+            plain.append(item)
+    order = list(dict.fromkeys([*domains, *qualified]))
+    for dom in order:
+        items = qualified.get(dom) or [f"{dom}/{p}" for p in plain]
+        if not items:
+            if dom not in DEFAULT_PROBLEMS and not (domains_dir / dom / "domain.pddl").is_file():
+                raise InputError(f"unknown domain '{dom}': no {domains_dir / dom / 'domain.pddl'}")
+            items = [f"{dom}/{DEFAULT_PROBLEMS.get(dom) or _first_problem(domains_dir, dom)}"]
+        for it in items:
+            out.append(_problem_ref(it, domains_dir))
+    if not out:
+        raise InputError("no problems selected: give --domains or --problems")
+    return tuple(out)
+
+
+def _first_problem(domains_dir: Path, dom: str) -> str:
+    found = sorted((domains_dir / dom).glob("p*.pddl"))
+    if not found:
+        raise InputError(f"domain '{dom}' has no problems under {domains_dir / dom}")
+    return found[0].stem
+
+
+def _problem_ref(item: str, domains_dir: Path) -> ProblemRef:
+    if ":" in item:
+        dom, size = item.split(":", 1)
+        try:
+            dims = tuple(int(x) for x in size.lower().split("x"))
+        except ValueError:
+            raise InputError(f"problem '{item}': size must be N or NxM") from None
+        from fss_sat.problems import generated_task
+
+        try:
+            task = generated_task(dom, *dims)
+        except (ValueError, TypeError) as exc:
+            raise InputError(f"problem '{item}': {exc}") from None
+        return ProblemRef(dom, f"gen{size}", task.domain_path, task.problem_path)
+    dom, prob = item.split("/", 1)
+    d, p = domains_dir / dom / "domain.pddl", domains_dir / dom / f"{prob}.pddl"
+    if not d.is_file():
+        raise InputError(f"unknown domain '{dom}': no {d}")
+    if not p.is_file():
+        raise InputError(f"unknown problem '{item}': no {p}")
+    return ProblemRef(dom, prob, str(d), str(p))
+
+
+# ------------------------------------------------------------------ running
+
+
+def _noise_model(est: Any, task):
+    from fss_sat.estimators import NoiseModel, preset
+
+    return est if isinstance(est, NoiseModel) else preset(str(est), task)
+
+
+def run_bench(cfg: BenchConfig, progress: Callable[[str], None] | None = None) -> BenchReport:
+    """Run every (problem, estimator, sampler) over all seeds and score the pooled test frames."""
+    from fss_sat import metrics as M
+    from fss_sat.registry import SamplerSpec, sampler_names
+
+    t_start = time.perf_counter()
+    spec = cfg.spec or SamplerSpec(rules=M.COMPLETE_RULES)
+    thresholds = cfg.thresholds or M.THRESHOLDS
+    known = sampler_names()
+    for s in cfg.samplers:
+        if s not in known:
+            raise InputError(f"unknown sampler '{s}': choose from {', '.join(known)}")
+    client = _connect(cfg.dask) if isinstance(cfg.dask, str) else None
+    try:
+        return _run(cfg, spec, thresholds, client if client is not None else cfg.dask, progress, t_start)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _connect(address: str):
+    """One Dask client for the whole run (workers keep their fitted samplers between calls)."""
+    try:
+        from distributed import Client
+    except ImportError:  # pragma: no cover - optional extra
+        raise InputError("--dask needs dask[distributed]: pip install 'fss_sat[dask]'") from None
+    from fss_sat import batch
+
+    try:
+        return Client(address, timeout=batch.CONNECT_TIMEOUT)
+    except (OSError, TimeoutError) as exc:
+        raise InputError(f"cannot connect to the Dask scheduler at {address}: {exc}") from None
+
+
+def _run(cfg: BenchConfig, spec, thresholds, dask, progress, t_start: float) -> BenchReport:
+    from fss_sat import metrics as M
+    from fss_sat.batch import SamplerJob, run_many
+    from fss_sat.domain import load_task
+    from fss_sat.estimators import fraction_false
+    from fss_sat.statespace import StateSpace
+    from fss_sat.trajectories import random_walk
+
+    results: list[BenchResult] = []
+    notes: list[ProblemNote] = []
+    for ref in cfg.problems:
+        task = load_task(ref.domain_path, ref.problem_path)
+        try:
+            space = StateSpace.build(task, max_states=cfg.max_states)
+        except StateSpaceError:
+            space = None
+        judge = M.validity_judge(task, space=space) if space is not None else M.constraint_judge(task)
+        keep = ~M.dead_atoms(task, space)
+        skipped = tuple(s for s in cfg.samplers if s == "exact" and space is None)
+        samplers = [s for s in cfg.samplers if s not in skipped]
+        ll_source = "exact"
+        ff: list[float] = []
+        for est in cfg.estimators:
+            model = _noise_model(est, task)
+            pooled: dict[str, dict[str, list]] = {s: {"Y": [], "S": [], "X": [], "T": [], "ms": [], "gap": []} for s in samplers}
+            work, meta = [], []
+            for seed in cfg.seeds:
+                train = random_walk(task, cfg.train_frames, fail_prob=cfg.fail_prob, random_state=[seed, 0])
+                test = random_walk(task, cfg.frames, fail_prob=cfg.fail_prob, random_state=[seed, 1])
+                P_train = model.probabilities(task, train, [seed, 2], estimator_seed=seed)
+                P = model.probabilities(task, test, [seed, 3], estimator_seed=seed)
+                ff.append(fraction_false(test.states, keep))
+                opt, ll_source = M.optimal_log_likelihood(task, P, space=space, max_states=cfg.max_states, timeout=spec.timeout)
+                for name in samplers:
+                    work.append((SamplerJob(ref.domain_path, ref.problem_path, name, spec, train.states, P_train), P))
+                    meta.append((name, test.states, P, opt))
+            if progress is not None:
+                progress(f"{task.name} {model.name}: {len(work)} runs of {', '.join(samplers)}")
+            # every seed x sampler run of this estimator in one parallel map (chunks of ~100 frames)
+            for (name, Y_true, P, opt), res in zip(meta, run_many(work, thresholds=thresholds, chunk=cfg.chunk, n_jobs=cfg.n_jobs, dask=dask)):
+                acc = pooled[name]
+                acc["Y"].append(Y_true)
+                acc["S"].append(res.scores)
+                acc["X"].append(res.states)
+                acc["T"].append(res.threshold_states)
+                acc["ms"].append(res.ms)
+                acc["gap"].append(opt - _ll(P, res.states))
+            for name in samplers:
+                acc = pooled[name]
+                Y, S, X = np.concatenate(acc["Y"]), np.concatenate(acc["S"]), np.concatenate(acc["X"])
+                T = np.concatenate(acc["T"], axis=1)
+                curve = np.array([float(judge(T[k]).mean()) for k in range(T.shape[0])])
+                lat = M.Latency.from_ms(np.concatenate(acc["ms"]))
+                row = BenchRow(
+                    domain=ref.domain,
+                    problem=ref.problem,
+                    estimator=model.name,
+                    sampler=name,
+                    micro_pr_auc=M.micro_pr_auc(Y, S, keep),
+                    micro_roc_auc=M.micro_roc_auc(Y, S, keep),
+                    validity=M.validity(X, judge),
+                    validity_auc=float(curve.mean()),
+                    exact_match=M.exact_match(Y, X),
+                    hamming_acc=M.hamming_acc(Y, X, keep),
+                    ll_gap=float(np.concatenate(acc["gap"]).mean()),
+                    ms_median=lat.ms_median,
+                    ms_p95=lat.ms_p95,
+                    frames=int(Y.shape[0]),
+                )
+                results.append(BenchResult(row, Y[:, keep], S[:, keep], curve, lat.frames_per_s))
+        notes.append(
+            ProblemNote(
+                name=f"{ref.domain}/{ref.problem}",
+                n_features=task.n_features,
+                n_states=len(space) if space is not None else None,
+                n_dead=int((~keep).sum()),
+                validity_kind=judge.kind,
+                ll_source=ll_source,
+                fraction_false=float(np.mean(ff)) if ff else float("nan"),
+                skipped=skipped,
+            )
+        )
+    return BenchReport(tuple(results), tuple(notes), time.perf_counter() - t_start)
+
+
+def _ll(P: np.ndarray, X: np.ndarray) -> np.ndarray:
+    from fss_sat.samplers.base import log_likelihood
+
+    return log_likelihood(P, X)
+
+
+# ------------------------------------------------------------------ output
+
+
+def _fmt(v: Any, digits: int = 3) -> str:
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.{digits}f}"
+    return str(v)
+
+
+def markdown_table(report: BenchReport) -> str:
+    """The rows as a markdown table (the JSON keys plus frames per second), then one note line per problem."""
+    head = "| " + " | ".join(ROW_KEYS) + " | frames_per_s |"
+    align = "|" + "|".join("---" if k in ("domain", "problem", "estimator", "sampler") else "---:" for k in ROW_KEYS) + "|---:|"
+    lines = [head, align]
+    for res in report.results:
+        r = res.row
+        cells = [_fmt(getattr(r, k), 2 if k.startswith("ms_") else 3) for k in ROW_KEYS]
+        lines.append("| " + " | ".join(cells) + f" | {res.frames_per_s:.0f} |")
+    lines.append("")
+    for n in report.notes:
+        states = f"{n.n_states} reachable states" if n.n_states is not None else "not enumerated"
+        judged = "BFS reachability" if n.validity_kind == "reachable" else "the complete constraint set"
+        extra = f"; skipped {', '.join(n.skipped)} (not enumerable)" if n.skipped else ""
+        if n.n_states is None:
+            extra += "; maxsat scores are perturb-and-MAP estimates of the marginals"
+        lines.append(
+            f"{n.name}: {n.n_features} features, {states}; {n.n_dead} dead atoms excluded from AUC/hamming; "
+            f"validity judged by {judged}; ll_gap optimum from {n.ll_source}; "
+            f"{n.fraction_false:.1%} of test labels false{extra}"
+        )
+    lines.append(f"total {report.seconds:.1f} s")
+    return "\n".join(lines) + "\n"
+
+
+def write_plots(report: BenchReport, out_dir: str | Path) -> list[Path]:
+    """PR curves per (problem, estimator) with AUC in the legend, validity bars per problem."""
+    try:
+        import matplotlib
+    except ImportError:  # pragma: no cover - optional extra
+        raise InputError("--plots needs matplotlib: pip install 'fss_sat[plot]'") from None
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from fss_sat.metrics import pr_curve
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    groups: dict[tuple[str, str, str], list[BenchResult]] = {}
+    for r in report.results:
+        groups.setdefault((r.row.domain, r.row.problem, r.row.estimator), []).append(r)
+    for (dom, prob, est), rs in groups.items():
+        fig, ax = plt.subplots(figsize=(5.5, 4.5))
+        for k, r in enumerate(rs):  # dashes keep coinciding curves (maxsat = exact) visible
+            rec, prec = pr_curve(r.labels, r.scores)
+            style = ("-", "--", "-.", ":")[k % 4]
+            ax.plot(rec, prec, style, drawstyle="steps-post", label=f"{r.row.sampler} (AUC {_fmt(r.row.micro_pr_auc)})")
+        ax.set_xlabel("recall")
+        ax.set_ylabel("precision")
+        ax.set_xlim(0, 1)
+        ax.set_ylim(0, 1.02)
+        ax.set_title(f"{dom}/{prob}, {est}: micro-averaged precision-recall")
+        ax.legend(loc="lower left", fontsize=8)
+        fig.tight_layout()
+        path = out / f"pr_{dom}_{prob}_{est}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    by_problem: dict[tuple[str, str], list[BenchResult]] = {}
+    for r in report.results:
+        by_problem.setdefault((r.row.domain, r.row.problem), []).append(r)
+    for (dom, prob), rs in by_problem.items():
+        ests = list(dict.fromkeys(r.row.estimator for r in rs))
+        samps = list(dict.fromkeys(r.row.sampler for r in rs))
+        fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+        width = 0.8 / max(1, len(samps))
+        for ax, key, title in ((axes[0], "validity", "validity at the threshold"), (axes[1], "validity_auc", "validity AUC (t = 0.05..0.95)")):
+            for j, s in enumerate(samps):
+                vals = [next((getattr(r.row, key) for r in rs if r.row.estimator == e and r.row.sampler == s), 0.0) for e in ests]
+                ax.bar(np.arange(len(ests)) + j * width - 0.4 + width / 2, vals, width, label=s)
+            ax.set_xticks(np.arange(len(ests)))
+            ax.set_xticklabels(ests)
+            ax.set_ylim(0, 1.05)
+            ax.set_title(title)
+        axes[0].set_ylabel("fraction of valid states")
+        axes[1].legend(fontsize=8)
+        fig.suptitle(f"{dom}/{prob}: state validity")
+        fig.tight_layout()
+        path = out / f"validity_{dom}_{prob}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+# ------------------------------------------------------------------ CLI
+
+
+def _int_list(text: str, what: str) -> tuple[int, ...]:
+    try:
+        vals = tuple(int(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise InputError(f"--{what} must be a comma list of integers, got '{text}'") from None
+    if not vals:
+        raise InputError(f"--{what} is empty")
+    return vals
+
+
+def _names(text: str, what: str) -> tuple[str, ...]:
+    vals = tuple(dict.fromkeys(x.strip() for x in text.split(",") if x.strip()))
+    if not vals:
+        raise InputError(f"--{what} is empty")
+    return vals
+
+
+def register(sub) -> None:
+    p = sub.add_parser("bench", help="compare samplers on synthetic VLM estimates (the seed paper's Figure 3)")
+    p.add_argument("--domains", default=None, help="comma list of domains (default tables,realrobot, or only those --problems names)")
+    p.add_argument("--problems", default=None, help="comma list: pNN, domain/pNN or domain:N[xM] (generated)")
+    p.add_argument("--estimators", default="vlm,vlm-instruct", help="synthetic estimator presets")
+    p.add_argument("--samplers", default=",".join(DEFAULT_SAMPLERS), help="registry sampler names")
+    p.add_argument("--seeds", default=None, help="comma list of seeds (default 0,1; --quick 0)")
+    p.add_argument("--frames", type=int, default=None, help="test frames per seed (default 300; --quick 100)")
+    p.add_argument("--train-frames", type=int, default=None, help="training frames per seed (default 1000)")
+    p.add_argument("--fail-prob", type=float, default=0.1, help="probability an action fails in the walks")
+    p.add_argument("--threshold", type=float, default=0.5)
+    p.add_argument("--backend", default="cpsat", choices=("rc2", "cpsat"))
+    p.add_argument("--timeout", type=float, default=10.0, help="MaxSAT seconds per frame")
+    p.add_argument("--rules", default=None, help="MaxSAT constraint rules (default static,invariants,cycles)")
+    p.add_argument("--json", metavar="OUT.json", help="write the rows as a JSON list ('-' for stdout)")
+    p.add_argument("--plots", metavar="DIR", help="write PR curves and validity bars (PNG) here")
+    p.add_argument("--quick", action="store_true", help="small run: 1 seed, 100 test frames")
+    p.add_argument("--dask", metavar="tcp://host:port", help="run the chunks on this Dask scheduler")
+    p.add_argument("--n-jobs", type=int, default=None, help="joblib workers (default serial)")
+    p.add_argument("--domains-dir", default=None, help="folder of domains (default ./domains or the repository's)")
+    p.set_defaults(func=run)
+
+
+def config_from_args(args) -> BenchConfig:
+    from fss_sat.constraints.derive import parse_rules
+    from fss_sat.estimators import PRESET_NAMES
+    from fss_sat.metrics import COMPLETE_RULES
+    from fss_sat.registry import SamplerSpec
+    from fss_sat.samplers.base import check_threshold
+
+    frames = args.frames if args.frames is not None else (100 if args.quick else 300)
+    train = args.train_frames if args.train_frames is not None else 1000
+    for what, v in (("frames", frames), ("train-frames", train)):
+        if v < 1:
+            raise InputError(f"--{what} must be at least 1, got {v}")
+    if args.n_jobs is not None and args.n_jobs == 0:
+        raise InputError("--n-jobs must not be 0")
+    if not 0.0 <= args.fail_prob <= 1.0:
+        raise InputError(f"--fail-prob {args.fail_prob} is outside [0, 1]")
+    if args.timeout is not None and not args.timeout > 0:
+        raise InputError(f"--timeout must be positive, got {args.timeout}")
+    seeds = _int_list(args.seeds, "seeds") if args.seeds is not None else ((0,) if args.quick else (0, 1))
+    ests = _names(args.estimators, "estimators")
+    for e in ests:
+        if e not in PRESET_NAMES:
+            raise InputError(f"unknown estimator '{e}': choose from {', '.join(PRESET_NAMES)}")
+    rules = ",".join(parse_rules(args.rules)) if args.rules else COMPLETE_RULES
+    spec = SamplerSpec(threshold=check_threshold(args.threshold), backend=args.backend, rules=rules, timeout=args.timeout)
+    ddir = Path(args.domains_dir) if args.domains_dir else default_domains_dir()
+    items = _names(args.problems, "problems") if args.problems else None
+    if args.domains is not None:
+        domains = _names(args.domains, "domains")
+    else:  # qualified --problems alone pick their own domains
+        domains = () if items and all("/" in i or ":" in i for i in items) else ("tables", "realrobot")
+    problems = resolve_problems(domains, items, ddir)
+    return BenchConfig(
+        problems=problems,
+        estimators=ests,
+        samplers=_names(args.samplers, "samplers"),
+        seeds=seeds,
+        frames=frames,
+        train_frames=train,
+        fail_prob=args.fail_prob,
+        spec=spec,
+        n_jobs=args.n_jobs,
+        dask=args.dask,
+    )
+
+
+def run(args) -> int:
+    from fss_sat.cli.common import console
+
+    cfg = config_from_args(args)
+    err = console(stderr=True)
+    show = sys.stderr.isatty()
+    status = err.status("bench") if show else None
+    if status is not None:
+        status.start()
+    try:
+        report = run_bench(cfg, progress=(lambda msg: status.update(msg)) if status is not None else None)
+    finally:
+        if status is not None:
+            status.stop()
+    table = markdown_table(report)
+    if args.json == "-":
+        sys.stderr.write(table)
+        sys.stdout.write(json.dumps([r.to_dict() for r in report.rows], indent=2) + "\n")
+    else:
+        sys.stdout.write(table)
+        if args.json:
+            Path(args.json).write_text(json.dumps([r.to_dict() for r in report.rows], indent=2) + "\n")
+    if args.plots:
+        for path in write_plots(report, args.plots):
+            err.print(f"wrote {path}")
+    return 0
+
