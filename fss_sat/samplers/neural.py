@@ -235,7 +235,12 @@ class Pipeline:
 
     @property
     def threshold(self) -> float:
+        """The threshold of the constrained sampler (gamma's outputs are probabilities)."""
         return self.second.threshold
+
+    @threshold.setter
+    def threshold(self, t: float) -> None:
+        self.second.threshold = t
 
     def fit(self, P_train: np.ndarray, Y_train: np.ndarray) -> Pipeline:
         from fss_sat.samplers.greedy import GreedyCoocSampler
