@@ -1,4 +1,9 @@
-"""`fss-sat sample DOMAIN PROBLEM --probs P.csv|P.jsonl [--sampler ...] [-o OUT.csv]`."""
+"""`fss-sat sample DOMAIN PROBLEM --probs P.csv|P.jsonl [--sampler ...] [-o OUT.csv]`.
+
+With `--temporal [--actions ACTIONS.txt] [--p-success P] [--p-reset R] [--window K]` the frames
+are one sequence: `fss_sat.temporal.TemporalSampler` returns its MAP state sequence (exact
+Viterbi when the task is enumerable under `TEMPORAL_MAX_STATES`, else fixed-lag MaxSAT).
+"""
 
 from __future__ import annotations
 
@@ -7,9 +12,12 @@ import sys
 import numpy as np
 
 from fss_sat.cli.common import add_task_args, console, progress_bar, task_from
+from fss_sat.errors import InputError
 from fss_sat.io import read_probabilities, read_states, write_states
 from fss_sat.registry import SamplerSpec, TrainingData, make_sampler
 
+#: BFS cap under which `--temporal` uses exact filtering / Viterbi instead of fixed-lag MaxSAT
+TEMPORAL_MAX_STATES = 200_000
 
 
 def register(sub) -> None:
@@ -24,12 +32,27 @@ def register(sub) -> None:
     p.add_argument("--cooc-states", metavar="STATES.csv", help="reference states for greedy / cooc rule")
     p.add_argument("--missing", default="error", choices=("error", "prior"), help="missing features: error or p = 0.5")
     p.add_argument("-o", "--output", metavar="OUT.csv", help="States CSV output (default: stdout)")
+    t = p.add_argument_group("temporal", "treat the frames as a sequence linked by actions (--sampler is ignored)")
+    t.add_argument("--temporal", action="store_true", help="MAP state sequence under the transition model")
+    t.add_argument("--actions", metavar="ACTIONS.txt", help="line i: ground action tried before frame i, or - (default: all unknown)")
+    t.add_argument("--p-success", type=float, default=0.9, help="probability a tried action takes effect (default 0.9)")
+    t.add_argument("--p-reset", type=float, default=0.01, help="probability the world jumps to any valid state (default 0.01)")
+    t.add_argument("--noop-weight", type=float, default=1.0, help="weight of 'nothing happens' when the action is unknown")
+    t.add_argument("--window", type=int, default=8, help="frames per fixed-lag MaxSAT window (default 8)")
+    t.add_argument(
+        "--temporal-method", default="auto", choices=("auto", "exact", "maxsat"),
+        help=f"auto: exact when BFS finds at most {TEMPORAL_MAX_STATES} states, else fixed-lag MaxSAT",
+    )
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     task = task_from(args)
     P = read_probabilities(task, args.probs, missing=args.missing)
+    if args.temporal:
+        return _run_temporal(args, task, P)
+    if args.actions:
+        raise InputError("--actions needs --temporal")
     ref = read_states(task, args.cooc_states) if args.cooc_states else None
     spec = SamplerSpec(threshold=args.threshold, backend=args.backend, rules=args.rules, timeout=args.timeout)
     sampler = make_sampler(args.sampler, task, spec, TrainingData(states=ref))
@@ -47,4 +70,24 @@ def run(args) -> int:
         sys.stdout.write(text)
     if timed_out:
         console(stderr=True).print(f"warning: {timed_out} frame(s) hit the timeout; their states are the best found")
+    return 0
+
+
+def _run_temporal(args, task, P) -> int:
+    from fss_sat.io import read_actions
+    from fss_sat.temporal import TemporalSampler, TransitionModel
+
+    actions = read_actions(task, args.actions, n_frames=P.shape[0]) if args.actions else None
+    model = TransitionModel(p_success=args.p_success, p_reset=args.p_reset, noop_weight=args.noop_weight)
+    sampler = TemporalSampler(
+        task, model=model, method=args.temporal_method, window=args.window, backend=args.backend,
+        threshold=args.threshold, rules=args.rules, timeout=args.timeout, max_states=TEMPORAL_MAX_STATES,
+    ).fit()
+    out = sampler.predict_sequence(P, actions)
+    text = write_states(task, out, args.output)
+    if not args.output:
+        sys.stdout.write(text)
+    timed_out = getattr(sampler, "window_timeouts_", 0)
+    if timed_out:
+        console(stderr=True).print(f"warning: {timed_out} window(s) hit the timeout; their states are the best found")
     return 0
