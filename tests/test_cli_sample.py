@@ -106,3 +106,33 @@ def test_missing_probs_file_and_bad_sampler(tmp_path):
     write_probabilities(t, P, tmp_path / "p.csv")
     r = run_cli("sample", *problem_paths("tables", "p01"), "--probs", str(tmp_path / "p.csv"), "--sampler", "magic")
     assert r.returncode == 2 and "unknown sampler 'magic'" in r.stderr
+
+
+@pytest.mark.parametrize("sampler", ["nn", "nn+greedy", "nn+maxsat", "nn+exact"])
+def test_neural_samplers_from_the_cli(tmp_path, sampler):
+    from fss_sat.io import write_states
+    from fss_sat.trajectories import random_walk
+
+    t = task("tables", "p01")
+    rng = np.random.default_rng(0)
+    Y = random_walk(t, 120, random_state=rng).states
+    P = 1 / (1 + np.exp(-(np.where(Y, 1.5, -1.5) + rng.normal(0, 1, Y.shape))))
+    write_states(t, Y, tmp_path / "train.csv")
+    write_probabilities(t, P, tmp_path / "train_p.csv")
+    write_probabilities(t, P[:10], tmp_path / "test_p.csv")
+    r = run_cli(
+        "sample", *problem_paths("tables", "p01"), "--probs", str(tmp_path / "test_p.csv"), "--sampler", sampler,
+        "--train", str(tmp_path / "train.csv"), "--train-probs", str(tmp_path / "train_p.csv"), "-o", str(tmp_path / "o.csv"),
+    )
+    assert r.returncode == 0, r.stderr
+    X = read_states(t, tmp_path / "o.csv")
+    assert X.shape == (10, t.n_features)
+    if sampler in ("nn+maxsat", "nn+exact"):  # greedy only cancels, so only these two guarantee validity
+        assert space("tables", "p01").contains_many(X).all()
+
+
+def test_neural_sampler_without_training_data_exits_2(tmp_path):
+    t, P = _probs(3)
+    write_probabilities(t, P, tmp_path / "p.csv")
+    r = run_cli("sample", *problem_paths("tables", "p01"), "--probs", str(tmp_path / "p.csv"), "--sampler", "nn+maxsat")
+    assert r.returncode == 2 and "neural samplers need training data: --train STATES.csv --train-probs P.csv" in r.stderr

@@ -24,12 +24,19 @@ def register(sub) -> None:
     p = sub.add_parser("sample", help="turn per-frame probabilities into states")
     add_task_args(p)
     p.add_argument("--probs", required=True, metavar="P.csv|P.jsonl", help="Probabilities CSV or JSONL")
-    p.add_argument("--sampler", default="maxsat", help="threshold, greedy, maxsat, exact, ... (default maxsat)")
+    p.add_argument(
+        "--sampler",
+        default="maxsat",
+        help="threshold, greedy, maxsat, exact, nn, nn+greedy, nn+maxsat, nn+exact (nn-constrained+...: trained "
+        "through the constraints) (default maxsat)",
+    )
     p.add_argument("--backend", default="cpsat", choices=("rc2", "cpsat"), help="MaxSAT backend")
     p.add_argument("--threshold", type=float, default=0.5)
     p.add_argument("--timeout", type=float, default=10.0, help="MaxSAT seconds per frame")
     p.add_argument("--rules", default=None, help="constraint rules (default: all sound ones)")
     p.add_argument("--cooc-states", metavar="STATES.csv", help="reference states for greedy / cooc rule")
+    p.add_argument("--train", metavar="STATES.csv", help="ground-truth training states (nn samplers; greedy reference)")
+    p.add_argument("--train-probs", metavar="P.csv", help="the estimator's probabilities on the --train frames (nn samplers)")
     p.add_argument("--missing", default="error", choices=("error", "prior"), help="missing features: error or p = 0.5")
     p.add_argument("-o", "--output", metavar="OUT.csv", help="States CSV output (default: stdout)")
     t = p.add_argument_group("temporal", "treat the frames as a sequence linked by actions (--sampler is ignored)")
@@ -53,9 +60,16 @@ def run(args) -> int:
         return _run_temporal(args, task, P)
     if args.actions:
         raise InputError("--actions needs --temporal")
-    ref = read_states(task, args.cooc_states) if args.cooc_states else None
+    train_states = read_states(task, args.train) if args.train else None
+    train_probs = read_probabilities(task, args.train_probs, missing=args.missing) if args.train_probs else None
+    if (train_states is None) != (train_probs is None) and args.sampler.startswith("nn"):
+        raise InputError("--train and --train-probs go together")
+    if train_states is not None and train_probs is not None and train_states.shape != train_probs.shape:
+        raise InputError(f"--train has {len(train_states)} rows, --train-probs has {len(train_probs)}")
+    ref = read_states(task, args.cooc_states) if args.cooc_states else train_states
     spec = SamplerSpec(threshold=args.threshold, backend=args.backend, rules=args.rules, timeout=args.timeout)
-    sampler = make_sampler(args.sampler, task, spec, TrainingData(states=ref))
+    data = TrainingData(states=ref if not args.sampler.startswith("nn") else train_states, probs=train_probs)
+    sampler = make_sampler(args.sampler, task, spec, data)
     out = np.zeros(P.shape, dtype=bool)
     chunk = 50
     timed_out = 0
