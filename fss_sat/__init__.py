@@ -14,6 +14,7 @@ from fss_sat.errors import FssSatError, GroundingError, InputError, PddlError, S
 from fss_sat.features import Atom, parse_atom
 from fss_sat.samplers import ExactSampler, GreedyCoocSampler, MaxSatSampler, NotFittedError, ThresholdSampler
 from fss_sat.statespace import StateSpace, StateSpaceConfig
+from fss_sat.temporal import TemporalSampler, TransitionModel
 
 __version__ = "0.1.0"
 
@@ -57,7 +58,9 @@ __all__ = [
     "StateSpaceConfig",
     "StateSpaceError",
     "Task",
+    "TemporalSampler",
     "ThresholdSampler",
+    "TransitionModel",
     "check",
     "compile_task",
     "derive_constraints",
