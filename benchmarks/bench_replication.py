@@ -25,6 +25,14 @@ PAPER_AUC_CHANGE = {
     ("realrobot", "vlm"): -2.9,
     ("realrobot", "vlm-instruct"): -2.96,
 }
+#: the paper's reported relative change of micro-AUC for its neural net gamma ("nn") vs the raw VLM (%)
+PAPER_NN_CHANGE = {
+    ("tables", "vlm"): 13.53,
+    ("tables", "vlm-instruct"): 12.84,
+    ("realrobot", "vlm"): 15.56,
+    ("realrobot", "vlm-instruct"): 13.33,
+}
+NN_SAMPLERS = ("nn", "nn+greedy", "nn+maxsat", "nn+exact", "nn-constrained", "nn-constrained+maxsat")
 SIM = {"tables": "simulated (tables)", "realrobot": "real robot (realrobot)"}
 
 
@@ -43,11 +51,13 @@ def main() -> None:
     ap.add_argument("--train-frames", type=int, default=1000)
     ap.add_argument("--problems", default="tables/p03,realrobot/p03")
     ap.add_argument("--quick", action="store_true", help="1 seed, 100 frames")
+    ap.add_argument("--no-nn", action="store_true", help="leave out the neural rows (no torch training)")
     args = ap.parse_args()
     seeds = (0,) if args.quick else tuple(int(s) for s in args.seeds.split(","))
     frames = 100 if args.quick else args.frames
     problems = resolve_problems([], args.problems.split(","), default_domains_dir())
-    cfg = BenchConfig(problems=problems, seeds=seeds, frames=frames, train_frames=args.train_frames)
+    samplers = ("threshold", "greedy", "maxsat", "exact") + (() if args.no_nn else NN_SAMPLERS)
+    cfg = BenchConfig(problems=problems, samplers=samplers, seeds=seeds, frames=frames, train_frames=args.train_frames)
     report = run_bench(cfg)
     print(f"## Metrics (pooled over seeds {','.join(map(str, seeds))}, {frames} test frames each)\n")
     print(markdown_table(report))
@@ -87,6 +97,16 @@ def main() -> None:
             f"{g.validity_auc:.3f} | {pct(v_auc)} | {pct(v_at)} | {pct(rel(m.micro_pr_auc, t.micro_pr_auc))} | "
             f"{pct(rel(m.validity_auc, t.validity_auc))} |"
         )
+    if not args.no_nn:
+        print("\n### The neural rows against the paper's (micro-AUC change vs the raw estimator; validity AUC)\n")
+        print("| environment | estimator | paper: nn | " + " | ".join(f"ours: {n}" for n in NN_SAMPLERS) + " |")
+        print("|---|---|---:|" + "---:|" * len(NN_SAMPLERS))
+        for (d, e), paper in PAPER_NN_CHANGE.items():
+            if (d, e, "threshold") not in rows:
+                continue
+            t = rows[d, e, "threshold"]
+            cells = [f"{pct(rel(rows[d, e, n].micro_pr_auc, t.micro_pr_auc))} / {rows[d, e, n].validity_auc:.2f}" for n in NN_SAMPLERS]
+            print(f"| {SIM[d]} | {e} | {paper:+.2f}% | " + " | ".join(cells) + " |")
     print("\n### Greedy's micro-AUC change vs the training walk that gives its co-occurrences\n")
     sizes = (100, 300, 1000) if args.quick else (100, 200, 300, 500, 1000, 3000)
     print("| environment | estimator | " + " | ".join(f"{n} frames" for n in sizes) + " |")

@@ -12,7 +12,8 @@ from fss_sat.domain import GroundAction, Task, load_task
 from fss_sat.encode import Encoding, encode
 from fss_sat.errors import FssSatError, GroundingError, InputError, PddlError, SolverError, StateSpaceError
 from fss_sat.features import Atom, parse_atom
-from fss_sat.samplers import ExactSampler, GreedyCoocSampler, MaxSatSampler, NotFittedError, ThresholdSampler
+from fss_sat.compiled import Circuit, CompileConfig, CompiledCircuit, compile_circuit
+from fss_sat.samplers import CompiledSampler, ExactSampler, GreedyCoocSampler, MaxSatSampler, NotFittedError, ThresholdSampler
 from fss_sat.statespace import StateSpace, StateSpaceConfig
 from fss_sat.temporal import TemporalSampler, TransitionModel
 
@@ -22,6 +23,7 @@ _LAZY = {  # torch-backed parts load on first use, so `import fss_sat` stays lig
     "NeuralSampler": "fss_sat.samplers.neural",
     "NeuralConfig": "fss_sat.samplers.neural",
     "Pipeline": "fss_sat.samplers.neural",
+    "TorchCircuit": "fss_sat.compiled_torch",
 }
 
 
@@ -35,6 +37,10 @@ def __getattr__(name: str):
 
 __all__ = [
     "Atom",
+    "Circuit",
+    "CompileConfig",
+    "CompiledCircuit",
+    "CompiledSampler",
     "CheckReport",
     "ConstrainedEstimator",
     "Constraint",
@@ -61,7 +67,9 @@ __all__ = [
     "TemporalSampler",
     "ThresholdSampler",
     "TransitionModel",
+    "TorchCircuit",
     "check",
+    "compile_circuit",
     "compile_task",
     "derive_constraints",
     "encode",

@@ -65,7 +65,7 @@ def _load_builtin() -> None:
     if _loaded:
         return
     _loaded = True
-    from fss_sat.samplers import ExactSampler, GreedyCoocSampler, MaxSatSampler, ThresholdSampler
+    from fss_sat.samplers import CompiledSampler, ExactSampler, GreedyCoocSampler, MaxSatSampler, ThresholdSampler
 
     register_sampler("threshold", lambda t, s, d: ThresholdSampler(t, threshold=s.threshold))
     register_sampler("greedy", lambda t, s, d: GreedyCoocSampler(t, threshold=s.threshold).fit(d.states))
@@ -74,6 +74,7 @@ def _load_builtin() -> None:
         lambda t, s, d: MaxSatSampler(t, backend=s.backend, rules=s.rules, threshold=s.threshold, timeout=s.timeout).fit(d.states),
     )
     register_sampler("exact", lambda t, s, d: ExactSampler(t, threshold=s.threshold).fit())
+    register_sampler("compiled", lambda t, s, d: CompiledSampler(t, threshold=s.threshold, rules=s.rules).fit())
     for module in _PLUGINS:
         try:
             __import__(module)

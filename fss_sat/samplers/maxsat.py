@@ -33,7 +33,7 @@ from fss_sat.encode import Encoding, encode
 from fss_sat.errors import InputError, SolverError, StateSpaceError
 from fss_sat.samplers.base import Sampler, log_odds, rng_of
 
-BACKENDS = ("rc2", "cpsat")
+BACKENDS = ("rc2", "cpsat", "compiled")  # "compiled": delegate to CompiledSampler
 
 
 @dataclass(frozen=True, slots=True)
@@ -191,7 +191,9 @@ class _CpSatBackend:
 class MaxSatSampler(Sampler):
     """Exact maximum-likelihood valid state under the compiled hard constraints.
 
-    Parameters (keyword-only): `backend` ("rc2" or "cpsat"), `rules` (constraint rules, default
+    Parameters (keyword-only): `backend` ("rc2", "cpsat", or "compiled": exact MAP, marginals
+    and samples from a compiled circuit, `CompiledSampler`, which itself falls back to CP-SAT
+    past its budget), `rules` (constraint rules, default
     all sound ones), `threshold`, `timeout` (seconds per frame, None for no limit), `scale`
     (integer weight units per nat, at least 1e6 for the exactness bound), `cycles` ("lazy" or
     "eager"), `cycle_encoding` for eager bans, `marginal_samples` (perturb-and-MAP draws when the
@@ -252,7 +254,13 @@ class MaxSatSampler(Sampler):
         clauses = [list(c) for c in base.clauses]
         self._solver_encoding = base
         self._feas = _Feasibility(clauses)
-        if self.backend == "rc2":
+        if self.backend == "compiled":
+            from fss_sat.samplers.compiled import CompiledSampler
+
+            self._backend = CompiledSampler(
+                self.task, threshold=self.threshold, rules=self.rules, max_states=self.max_states, timeout=self.timeout
+            ).fit(states, constraints=cons)
+        elif self.backend == "rc2":
             self._backend = _RC2Backend(clauses, base.n_vars, self.task.n_features)
         else:
             self._backend = _CpSatBackend(base)
@@ -315,8 +323,20 @@ class MaxSatSampler(Sampler):
                 return bits
             self._add_ban(cyc)
 
+    def _compiled(self):
+        """The delegate `CompiledSampler` (backend "compiled"), threshold kept in sync."""
+        self._backend.threshold = self.threshold
+        return self._backend
+
     def predict(self, P: np.ndarray) -> np.ndarray:
         arr = self._check(P)
+        if self.backend == "compiled":
+            t0 = time.perf_counter()
+            out = self._compiled().predict(arr)
+            ms = np.full(arr.shape[0], (time.perf_counter() - t0) * 1e3 / max(1, arr.shape[0]))
+            no = np.zeros(arr.shape[0], dtype=bool)
+            self.result_ = MaxSatResult(no, no.copy(), ms, len(self.cycle_bans_))
+            return out
         W = self.integer_weights(arr)
         N = arr.shape[0]
         out = np.zeros(arr.shape, dtype=bool)
@@ -348,6 +368,10 @@ class MaxSatSampler(Sampler):
         `marginals_exact_` says which one the last call returned.
         """
         arr = self._check(P)
+        if self.backend == "compiled":
+            out = self._compiled().predict_proba(arr)
+            self.marginals_exact_ = self._backend.marginals_exact_
+            return out
         exact = self._exact_sampler()
         if exact is not None:
             exact.threshold = self.threshold
@@ -373,6 +397,10 @@ class MaxSatSampler(Sampler):
         """Valid states: exact posterior draws when enumerable, perturb-and-MAP otherwise. (N, n, F)."""
         arr = self._check(P)
         rng = rng_of(random_state)
+        if self.backend == "compiled":
+            out = self._compiled().sample(arr, n, rng)
+            self.samples_exact_ = self._backend.samples_exact_
+            return out
         exact = self._exact_sampler()
         if exact is not None:
             exact.threshold = self.threshold
