@@ -116,12 +116,9 @@ def clear_cache() -> None:
 
 
 def _at_threshold(sampler, t: float, P: np.ndarray) -> np.ndarray:
-    old = sampler.threshold
-    sampler.threshold = t
-    try:
-        return sampler.predict(P)
-    finally:
-        sampler.threshold = old
+    from fss_sat.metrics import predict_at_threshold
+
+    return predict_at_threshold(sampler, t, P)
 
 
 def run_chunk(

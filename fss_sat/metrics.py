@@ -215,16 +215,18 @@ def validity_curve(
     return np.array([float(j(fn(float(t), P)).mean()) for t in thresholds])
 
 
-def _threshold_runner(sampler) -> Callable[[float, np.ndarray], np.ndarray]:
-    def run(t: float, P: np.ndarray) -> np.ndarray:
-        old = sampler.threshold
-        sampler.threshold = t
-        try:
-            return sampler.predict(P)
-        finally:
-            sampler.threshold = old
+def predict_at_threshold(sampler, t: float, P: np.ndarray) -> np.ndarray:
+    """`sampler.predict(P)` with its threshold temporarily set to `t`."""
+    old = sampler.threshold
+    sampler.threshold = t
+    try:
+        return sampler.predict(P)
+    finally:
+        sampler.threshold = old
 
-    return run
+
+def _threshold_runner(sampler) -> Callable[[float, np.ndarray], np.ndarray]:
+    return lambda t, P: predict_at_threshold(sampler, t, P)
 
 
 def validity_auc(

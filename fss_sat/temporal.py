@@ -57,6 +57,7 @@ from fss_sat.errors import InputError, StateSpaceError
 from fss_sat.features import probs_from_dict, state_to_dict
 from fss_sat.samplers.base import Sampler, log_odds
 from fss_sat.statespace import StateSpace
+from fss_sat.trajectories import ActionTables
 
 METHODS = ("exact", "maxsat", "auto")
 OBJECTIVES = ("explanation", "states")
@@ -181,32 +182,11 @@ def resolve_actions(task: Task, actions: Sequence[Any] | None, n_frames: int) ->
     return [resolve_action(task, a, f"actions[{t}]", names) for t, a in enumerate(acts)]
 
 
-class _ActionTables:
-    """Per-action feature lists and bool masks, for scoring arbitrary state pairs."""
-
-    def __init__(self, task: Task) -> None:
-        A, F = len(task.actions), task.n_features
-        self.pre = np.zeros((A, F), dtype=bool)
-        self.neg = np.zeros((A, F), dtype=bool)
-        self.add = np.zeros((A, F), dtype=bool)
-        self.dele = np.zeros((A, F), dtype=bool)
-        for k, a in enumerate(task.actions):
-            self.pre[k, list(a.pre_pos)] = True
-            self.neg[k, list(a.pre_neg)] = True
-            self.add[k, list(a.add)] = True
-            self.dele[k, list(a.delete)] = True
-
-    def applicable(self, s: np.ndarray) -> np.ndarray:
-        return ~np.any(self.pre & ~s, axis=1) & ~np.any(self.neg & s, axis=1)
-
-    def successors(self, s: np.ndarray) -> np.ndarray:
-        """All `A x F` results of applying each action to `s` (applicable or not)."""
-        return (s[None, :] & ~self.dele) | self.add
 
 
 def transition_log_prob(
     model: TransitionModel,
-    tables: _ActionTables,
+    tables: ActionTables,
     prev: np.ndarray,
     nxt: np.ndarray,
     action: int | None,
@@ -216,7 +196,7 @@ def transition_log_prob(
     """`log T(nxt | prev, action)`: max over events (`explanation`) or their sum (`states`)."""
     prev = np.asarray(prev, dtype=bool)
     nxt = np.asarray(nxt, dtype=bool)
-    app = tables.applicable(prev)
+    app = tables.applicable_mask(prev)
     same = bool(np.array_equal(prev, nxt))
     terms: list[float] = [model.log_reset(log_n_states)]
     if action is None:
@@ -888,7 +868,7 @@ class TemporalSampler(Sampler):
         self.method_ = method
         self.log_n_states_ = log_S
         self.space_ = sp
-        self._tables = _ActionTables(self.task)
+        self._tables = ActionTables(self.task)
         self._names = action_names(self.task)
         if method == "exact":
             if self.n_states is not None and int(self.n_states) != len(sp):

@@ -31,7 +31,10 @@ class Trajectory:
         return ["-" if a is None else str(task.actions[a]) for a in self.actions]
 
 
-class _Applicability:
+class ActionTables:
+    """Bool `A x F` masks of every ground action's preconditions and effects, for vectorised
+    applicability and successor computation (walks, temporal scoring)."""
+
     def __init__(self, task: Task) -> None:
         A, F = len(task.actions), task.n_features
         self.pre = np.zeros((A, F), dtype=bool)
@@ -44,11 +47,19 @@ class _Applicability:
             self.add[k, list(a.add)] = True
             self.dele[k, list(a.delete)] = True
 
+    def applicable_mask(self, s: np.ndarray) -> np.ndarray:
+        return ~np.any(self.pre & ~s, axis=1) & ~np.any(self.neg & s, axis=1)
+
     def applicable(self, s: np.ndarray) -> np.ndarray:
-        return np.flatnonzero(~np.any(self.pre & ~s, axis=1) & ~np.any(self.neg & s, axis=1))
+        """Indices of the actions applicable in `s`, in action order."""
+        return np.flatnonzero(self.applicable_mask(s))
 
     def apply(self, s: np.ndarray, k: int) -> np.ndarray:
         return (s & ~self.dele[k]) | self.add[k]
+
+    def successors(self, s: np.ndarray) -> np.ndarray:
+        """All `A x F` results of applying each action to `s` (applicable or not)."""
+        return (s[None, :] & ~self.dele) | self.add
 
 
 def random_walk(
@@ -68,7 +79,7 @@ def random_walk(
     if not 0.0 <= fail_prob <= 1.0:
         raise InputError(f"fail_prob {fail_prob} is outside [0, 1]")
     rng = random_state if isinstance(random_state, np.random.Generator) else np.random.default_rng(random_state)
-    app = _Applicability(task)
+    app = ActionTables(task)
     s = task.init_bits() if start is None else np.asarray(start, dtype=bool).copy()
     states = np.zeros((n_frames, task.n_features), dtype=bool)
     failed = np.zeros(n_frames, dtype=bool)
@@ -114,7 +125,7 @@ def load_trajectory(task: Task, path: str | Path, *, actions_path: str | Path | 
     n = states.shape[0]
     actions: list[int | None] = read_actions(task, actions_path, n) if actions_path is not None else [None] * n
     failed = np.zeros(n, dtype=bool)
-    app = _Applicability(task)
+    app = ActionTables(task)
     for t in range(1, n):
         k = actions[t]
         if k is None:

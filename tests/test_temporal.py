@@ -108,9 +108,9 @@ def test_exact_viterbi_equals_brute_force(domain, problem, n, mname, known, obje
 def test_transition_log_prob_matches_reference():
     t = task("gripper", "p01")  # gripper has actions that leave some states unchanged
     X = space("gripper", "p01").bit_matrix()
-    from fss_sat.temporal import _ActionTables
+    from fss_sat.trajectories import ActionTables
 
-    tab = _ActionTables(t)
+    tab = ActionTables(t)
     for model in MODELS.values():
         for key in [None, 0, 3, len(t.actions) - 1]:
             for obj in ("explanation", "states"):
@@ -223,9 +223,9 @@ def test_maxsat_equals_exact_when_the_world_jumps(domain, problem, mname, known,
         acts = list(walk.actions) if known else None
         ex = exact(domain, problem, model)
         X = ex.predict_sequence(P, acts)
-        from fss_sat.temporal import _ActionTables
+        from fss_sat.trajectories import ActionTables
 
-        tab, keys = _ActionTables(t), acts or [None] * n
+        tab, keys = ActionTables(t), acts or [None] * n
         lr = model.log_reset(ex.log_n_states_)
         used_reset += sum(
             transition_log_prob(model, tab, X[k - 1], X[k], keys[k], ex.log_n_states_) == lr for k in range(1, n)
