@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import hashlib
 import threading
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -26,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from fss_sat.errors import InputError
+from fss_sat.metrics import predict_at_threshold, timed_predict
 from fss_sat.registry import SamplerSpec, TrainingData
 
 DEFAULT_CHUNK = 100
@@ -115,30 +115,19 @@ def clear_cache() -> None:
     _cache().clear()
 
 
-def _at_threshold(sampler, t: float, P: np.ndarray) -> np.ndarray:
-    from fss_sat.metrics import predict_at_threshold
-
-    return predict_at_threshold(sampler, t, P)
-
-
 def run_chunk(
     job: SamplerJob, P: np.ndarray, thresholds: Sequence[float] = (), scores: bool = True
 ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None]:
     """One chunk on a worker: timed per-frame `predict`, optional scores and threshold sweep."""
     sampler = worker_sampler(job)
     arr = np.array(P, dtype=float)  # a private, writable copy (joblib may hand in a read-only memmap)
-    out = np.zeros(arr.shape, dtype=bool)
-    ms = np.zeros(arr.shape[0])
-    for i in range(arr.shape[0]):
-        t0 = time.perf_counter()
-        out[i] = sampler.predict(arr[i : i + 1])[0]
-        ms[i] = (time.perf_counter() - t0) * 1e3
+    out, ms = timed_predict(sampler, arr)
     S = sampler.predict_proba(arr) if scores else None
     T = None
     if thresholds:
         T = np.zeros((len(thresholds), *arr.shape), dtype=bool)
         for k, t in enumerate(thresholds):
-            T[k] = out if float(t) == float(sampler.threshold) else _at_threshold(sampler, float(t), arr)
+            T[k] = out if float(t) == float(sampler.threshold) else predict_at_threshold(sampler, float(t), arr)
     return out, S, ms, T
 
 

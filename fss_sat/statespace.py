@@ -7,7 +7,7 @@ packed bytes, so the order is deterministic: BFS layers, and within a layer by b
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -224,12 +224,3 @@ class StateSpace:
         indptr = np.zeros(S + 1, dtype=np.int64)
         np.cumsum(np.bincount(src, minlength=S), out=indptr[1:])
         return indptr, dst.astype(np.int64), act
-
-
-def reachable_states(task: Task, *, max_states: int | None = None) -> StateSpace:
-    """Shorthand for `StateSpace.build(task, max_states=...)`."""
-    return StateSpace.build(task, max_states=max_states)
-
-
-def rows_of(states: Sequence[Sequence[bool]] | np.ndarray) -> np.ndarray:
-    return np.asarray(states, dtype=bool)

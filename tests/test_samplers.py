@@ -135,7 +135,6 @@ def test_timeout_returns_valid_state_and_flags_it():
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(st.lists(st.floats(0, 1), min_size=29, max_size=29), st.sampled_from(["rc2", "cpsat"]))
 def test_property_maxsat_output_satisfies_hard_clauses(ps, backend):
-    t = task("blocksworld", "p04")
     m = _cached_maxsat(backend)
     X = m.predict(np.array([ps]))
     assert m.encoding_.satisfies(X[0])

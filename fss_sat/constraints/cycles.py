@@ -18,7 +18,7 @@ from collections.abc import Sequence
 
 from pysat.solvers import Solver
 
-from fss_sat.constraints.base import Constraint, ConstraintConfig, find_cycle
+from fss_sat.constraints.base import Constraint, find_cycle
 from fss_sat.domain import Task
 from fss_sat.encode import encode
 
@@ -77,7 +77,7 @@ def prove_acyclic(task: Task, pred: str, nodes: Sequence[str], sound: Sequence[C
     return None
 
 
-def cycle_constraints(task: Task, sound: Sequence[Constraint], config: ConstraintConfig | None = None) -> tuple[Constraint, ...]:
+def cycle_constraints(task: Task, sound: Sequence[Constraint]) -> tuple[Constraint, ...]:
     """One `acyclic` constraint per relation proved acyclic (see module docstring)."""
     out = []
     for pred, nodes in candidate_relations(task):

@@ -64,7 +64,7 @@ def derive_constraints(
     if "cycles" in chosen:
         from fss_sat.constraints.cycles import cycle_constraints
 
-        out.extend(cycle_constraints(task, (*static, *invariants), cfg))
+        out.extend(cycle_constraints(task, (*static, *invariants)))
     return tuple(out)
 
 
