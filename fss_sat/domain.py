@@ -393,10 +393,14 @@ def _construct(node) -> str:
 def load_task(domain_path: str | Path, problem_path: str | Path) -> Task:
     """Parse `domain_path` and `problem_path` with the `pddl` package and ground them.
 
+    Either may also be a shipped name: `load_task("tables", "p01")` (see `fss_sat.shipped`).
+
     Raises `InputError` for missing files, `PddlError` for malformed or unsupported PDDL and
     `GroundingError` when the problem does not fit the domain. Messages name file and line.
     """
-    dpath, ppath = str(domain_path), str(problem_path)
+    from fss_sat.shipped import resolve_task_paths
+
+    dpath, ppath = resolve_task_paths(domain_path, problem_path)
     dtext = _read(dpath, "domain")
     ptext = _read(ppath, "problem")
     domain, dtree = _parse(dtext, dpath, "domain")

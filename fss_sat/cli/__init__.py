@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 from fss_sat.errors import FssSatError
 
-COMMANDS = ("features", "states", "compile", "sample", "check", "explain", "bench")
+COMMANDS = ("domains", "features", "states", "compile", "sample", "check", "explain", "bench", "demo")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -1,0 +1,82 @@
+"""The domains that ship with fss_sat, found by name wherever the package is installed.
+
+The repository's top-level `domains/` and `encodings/` folders are installed as the package
+data `fss_sat.domains` and `fss_sat.encodings` (see `pyproject.toml`), so
+`load_task("tables", "p01")` works from a checkout, an editable install or a wheel.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib.resources import files
+from pathlib import Path
+
+from fss_sat.errors import InputError
+
+
+@dataclass(frozen=True, slots=True)
+class ShippedDomain:
+    """One shipped domain: its name, its problem names (`p01`, ...) and its folder."""
+
+    name: str
+    problems: tuple[str, ...]
+    path: Path
+
+    @property
+    def domain_file(self) -> Path:
+        return self.path / "domain.pddl"
+
+    def problem_file(self, problem: str) -> Path:
+        return self.path / f"{problem}.pddl"
+
+
+def domains_root() -> Path:
+    """Folder holding the shipped `<name>/domain.pddl` and `<name>/pNN.pddl` files."""
+    return Path(str(files("fss_sat.domains")))
+
+
+def encodings_root() -> Path:
+    """Folder holding the shipped `<name>/pNN.wcnf` golden encodings."""
+    return Path(str(files("fss_sat.encodings")))
+
+
+def list_domains() -> tuple[ShippedDomain, ...]:
+    """Every shipped domain with its problems, sorted by name."""
+    root = domains_root()
+    out = []
+    for d in sorted(p for p in root.iterdir() if (p / "domain.pddl").is_file()):
+        problems = tuple(sorted(f.stem for f in d.glob("p*.pddl")))
+        out.append(ShippedDomain(d.name, problems, d))
+    return tuple(out)
+
+
+def shipped_domain(name: str) -> ShippedDomain:
+    """The shipped domain called `name`; `InputError` listing the known names otherwise."""
+    doms = list_domains()
+    for d in doms:
+        if d.name == name.lower():
+            return d
+    raise InputError(f"unknown domain '{name}': not a file and not a shipped domain ({', '.join(d.name for d in doms)})")
+
+
+def looks_like_name(arg: str | Path) -> bool:
+    """True for a bare name such as `tables` or `p01`: no folder part and no `.pddl` suffix."""
+    s = str(arg)
+    return bool(s) and "/" not in s and "\\" not in s and not s.lower().endswith(".pddl") and "(" not in s
+
+
+def resolve_task_paths(domain: str | Path, problem: str | Path) -> tuple[str, str]:
+    """Paths for a domain/problem pair given as files or as shipped names (`tables`, `p01`).
+
+    Existing files win; a bare name that is not a file is looked up among the shipped
+    domains. Anything else is returned unchanged, so a missing file keeps its own error.
+    """
+    d, p = str(domain), str(problem)
+    if Path(d).is_file() or not looks_like_name(d):
+        return d, p
+    dom = shipped_domain(d)
+    if Path(p).is_file() or not looks_like_name(p):
+        return str(dom.domain_file), p
+    if p.lower() not in dom.problems:
+        raise InputError(f"unknown problem '{p}' for shipped domain '{dom.name}' ({', '.join(dom.problems)})")
+    return str(dom.domain_file), str(dom.problem_file(p.lower()))
