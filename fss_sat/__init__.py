@@ -2,78 +2,97 @@
 
 Load a PDDL task, derive its constraints, and turn an estimator's per-feature probabilities
 into the maximum-likelihood state that obeys the domain, exactly.
+
+Every public name is loaded on first use (PEP 562), so `import fss_sat` loads no solver
+(pysat, ortools), torch, scikit-learn, scipy or matplotlib until something needs them.
 """
 
-from fss_sat.adapters import ConstrainedEstimator
-from fss_sat.constraints.base import Constraint, ConstraintConfig
-from fss_sat.constraints.derive import compile_task, derive_constraints
-from fss_sat.debug import CheckReport, Explanation, check, explain
-from fss_sat.domain import GroundAction, Task, load_task
-from fss_sat.encode import Encoding, encode
-from fss_sat.errors import FssSatError, GroundingError, InputError, PddlError, SolverError, StateSpaceError
-from fss_sat.features import Atom, parse_atom
-from fss_sat.compiled import Circuit, CompileConfig, CompiledCircuit, compile_circuit
-from fss_sat.samplers import CompiledSampler, ExactSampler, GreedyCoocSampler, MaxSatSampler, NotFittedError, ThresholdSampler
-from fss_sat.statespace import StateSpace, StateSpaceConfig
-from fss_sat.temporal import TemporalSampler, TransitionModel
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
-_LAZY = {  # torch-backed parts load on first use, so `import fss_sat` stays light
+#: public name -> module that defines it; each module is imported on first access
+_LAZY: dict[str, str] = {
+    "ConstrainedEstimator": "fss_sat.adapters",
+    "Constraint": "fss_sat.constraints.base",
+    "ConstraintConfig": "fss_sat.constraints.base",
+    "compile_task": "fss_sat.constraints.derive",
+    "derive_constraints": "fss_sat.constraints.derive",
+    "CheckReport": "fss_sat.debug",
+    "Explanation": "fss_sat.debug",
+    "check": "fss_sat.debug",
+    "explain": "fss_sat.debug",
+    "GroundAction": "fss_sat.domain",
+    "Task": "fss_sat.domain",
+    "load_task": "fss_sat.domain",
+    "Encoding": "fss_sat.encode",
+    "encode": "fss_sat.encode",
+    "FssSatError": "fss_sat.errors",
+    "GroundingError": "fss_sat.errors",
+    "InputError": "fss_sat.errors",
+    "PddlError": "fss_sat.errors",
+    "SolverError": "fss_sat.errors",
+    "StateSpaceError": "fss_sat.errors",
+    "Atom": "fss_sat.features",
+    "parse_atom": "fss_sat.features",
+    "Circuit": "fss_sat.compiled",
+    "CompileConfig": "fss_sat.compiled",
+    "CompiledCircuit": "fss_sat.compiled",
+    "compile_circuit": "fss_sat.compiled",
+    "CompiledSampler": "fss_sat.samplers.compiled",
+    "ExactSampler": "fss_sat.samplers.exact",
+    "GreedyCoocSampler": "fss_sat.samplers.greedy",
+    "MaxSatSampler": "fss_sat.samplers.maxsat",
+    "NotFittedError": "fss_sat.samplers.base",
+    "ThresholdSampler": "fss_sat.samplers.threshold",
+    "StateSpace": "fss_sat.statespace",
+    "StateSpaceConfig": "fss_sat.statespace",
+    "TemporalSampler": "fss_sat.temporal",
+    "TransitionModel": "fss_sat.temporal",
+    "list_domains": "fss_sat.shipped",
+    # torch-backed parts
     "NeuralSampler": "fss_sat.samplers.neural",
     "NeuralConfig": "fss_sat.samplers.neural",
     "Pipeline": "fss_sat.samplers.neural",
     "TorchCircuit": "fss_sat.compiled_torch",
 }
 
+__all__ = sorted(_LAZY)
 
-def __getattr__(name: str):
-    if name in _LAZY:
-        import importlib
+if TYPE_CHECKING:  # static analysers and IDEs see the names; nothing is imported at run time
+    from fss_sat.adapters import ConstrainedEstimator
+    from fss_sat.compiled import Circuit, CompileConfig, CompiledCircuit, compile_circuit
+    from fss_sat.compiled_torch import TorchCircuit
+    from fss_sat.constraints.base import Constraint, ConstraintConfig
+    from fss_sat.constraints.derive import compile_task, derive_constraints
+    from fss_sat.debug import CheckReport, Explanation, check, explain
+    from fss_sat.domain import GroundAction, Task, load_task
+    from fss_sat.encode import Encoding, encode
+    from fss_sat.errors import FssSatError, GroundingError, InputError, PddlError, SolverError, StateSpaceError
+    from fss_sat.features import Atom, parse_atom
+    from fss_sat.samplers.base import NotFittedError
+    from fss_sat.samplers.compiled import CompiledSampler
+    from fss_sat.samplers.exact import ExactSampler
+    from fss_sat.samplers.greedy import GreedyCoocSampler
+    from fss_sat.samplers.maxsat import MaxSatSampler
+    from fss_sat.samplers.neural import NeuralConfig, NeuralSampler, Pipeline
+    from fss_sat.samplers.threshold import ThresholdSampler
+    from fss_sat.shipped import list_domains
+    from fss_sat.statespace import StateSpace, StateSpaceConfig
+    from fss_sat.temporal import TemporalSampler, TransitionModel
 
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'fss_sat' has no attribute '{name}'")
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'fss_sat' has no attribute '{name}'")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value  # later look-ups skip __getattr__
+    return value
 
 
-__all__ = [
-    "Atom",
-    "Circuit",
-    "CompileConfig",
-    "CompiledCircuit",
-    "CompiledSampler",
-    "CheckReport",
-    "ConstrainedEstimator",
-    "Constraint",
-    "ConstraintConfig",
-    "Encoding",
-    "ExactSampler",
-    "Explanation",
-    "FssSatError",
-    "GreedyCoocSampler",
-    "GroundAction",
-    "GroundingError",
-    "InputError",
-    "MaxSatSampler",
-    "NeuralConfig",
-    "NeuralSampler",
-    "NotFittedError",
-    "PddlError",
-    "Pipeline",
-    "SolverError",
-    "StateSpace",
-    "StateSpaceConfig",
-    "StateSpaceError",
-    "Task",
-    "TemporalSampler",
-    "ThresholdSampler",
-    "TransitionModel",
-    "TorchCircuit",
-    "check",
-    "compile_circuit",
-    "compile_task",
-    "derive_constraints",
-    "encode",
-    "explain",
-    "load_task",
-    "parse_atom",
-]
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

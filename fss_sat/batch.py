@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import hashlib
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -171,9 +171,11 @@ def run_many(
     n_jobs: int | None = None,
     dask: Any = None,
     backend: str | None = None,
+    progress: Callable[[int, int | None], None] | None = None,
 ) -> list[BatchResult]:
     """Several `(job, P)` pairs at once: all their chunks go to one parallel map, so small
-    jobs still fill the workers. Results come back in input order."""
+    jobs still fill the workers. Results come back in input order. `progress(frames done,
+    frames in all)` is called as chunks finish (in order); the library never prints."""
     thr = tuple(float(t) for t in thresholds)
     tasks: list[tuple[int, SamplerJob, np.ndarray]] = []
     for w, (job, P) in enumerate(work):
@@ -184,7 +186,10 @@ def run_many(
     if dask is not None:
         results = _run_dask(tasks, thr, scores, dask)
     else:
-        results = _run_joblib(tasks, thr, scores, n_jobs, backend)
+        results = _run_joblib(tasks, thr, scores, n_jobs, backend, progress)
+    if progress is not None:
+        n = sum(P.shape[0] for _, _, P in tasks)
+        progress(n, n)
     out: list[BatchResult] = []
     for w in range(len(work)):
         mine = [r for (i, _, _), r in zip(tasks, results) if i == w]
@@ -196,7 +201,7 @@ def run_many(
     return out
 
 
-def _run_joblib(tasks, thr, scores, n_jobs, backend) -> list:
+def _run_joblib(tasks, thr, scores, n_jobs, backend, progress=None) -> list:
     from joblib import Parallel, delayed
 
     kwargs: dict[str, Any] = {}
@@ -205,7 +210,16 @@ def _run_joblib(tasks, thr, scores, n_jobs, backend) -> list:
     if backend is not None:
         kwargs["backend"] = backend
     # with neither set and no active parallel_config, joblib runs the chunks in this thread
-    return Parallel(**kwargs)(delayed(run_chunk)(job, P, thr, scores) for _, job, P in tasks)
+    calls = (delayed(run_chunk)(job, P, thr, scores) for _, job, P in tasks)
+    if progress is None:
+        return Parallel(**kwargs)(calls)
+    total = sum(P.shape[0] for _, _, P in tasks)
+    out, done = [], 0
+    for (_, _, P), res in zip(tasks, Parallel(return_as="generator", **kwargs)(calls)):
+        out.append(res)
+        done += P.shape[0]
+        progress(done, total)
+    return out
 
 
 def _run_dask(tasks, thr, scores, dask) -> list:

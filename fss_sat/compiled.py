@@ -41,7 +41,7 @@ from __future__ import annotations
 
 import heapq
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -56,6 +56,10 @@ if TYPE_CHECKING:  # pragma: no cover
 
 ORDERS = ("auto", "canonical")
 ROUTES = ("auto", "states", "cnf")
+
+#: `progress(done, total)`: called as work advances (levels compiled, levels counted); the
+#: library never prints, the CLI turns it into a progress bar on a terminal
+Progress = Callable[[int, "int | None"], None]
 
 
 @dataclass(frozen=True, slots=True)
@@ -178,13 +182,26 @@ def auto_order(task: Task, constraints: Sequence[Constraint], fixed: Sequence[in
 
 # --------------------------------------------------------------------------- reduction
 class _Budget:
-    def __init__(self, config: CompileConfig, what: str) -> None:
+    """Node and time budget of one compilation; also reports progress in levels (2F: the
+    layered build, then the bottom-up reduction)."""
+
+    def __init__(self, config: CompileConfig, what: str, n_features: int = 0, progress: Progress | None = None) -> None:
         self.config = config
         self.what = what
         self.t0 = time.perf_counter()
         self.nodes = 0
+        self.progress = progress
+        self.total = 2 * n_features
+        self.done = 0
+
+    def tick(self) -> None:
+        """One level built or reduced."""
+        self.done += 1
+        if self.progress is not None:
+            self.progress(self.done, self.total)
 
     def add(self, n: int, level: int, F: int) -> None:
+        self.tick()
         self.nodes += int(n)
         if self.nodes > self.config.max_nodes:
             raise SolverError(
@@ -232,6 +249,7 @@ def _reduce_levels(
         ulo = (uniq // width) % width - 1
         uhi = uniq % width - 1
         new_lo[i], new_hi[i] = ulo, uhi
+        budget.tick()
         budget.check_time(i, F)
     if remap.shape[0] != 1 or remap[0] < 0:
         raise SolverError(f"{what}: the hard constraints have no model")
@@ -252,12 +270,18 @@ def _reduce_levels(
 
 # --------------------------------------------------------------------------- route (a)
 def compile_states(
-    bits: np.ndarray, *, order: Sequence[int] | None = None, config: CompileConfig | None = None, name: str = "states"
+    bits: np.ndarray,
+    *,
+    order: Sequence[int] | None = None,
+    config: CompileConfig | None = None,
+    name: str = "states",
+    progress: Progress | None = None,
 ) -> Circuit:
     """The reduced OBDD of a set of states (bool `S x F`), e.g. `StateSpace.bit_matrix()`.
 
     Rows are sorted in `order`; trie nodes at level i are runs of equal prefixes; residuals are
-    merged bottom-up by their (lo, hi) children. `order` defaults to canonical.
+    merged bottom-up by their (lo, hi) children. `order` defaults to canonical. `progress(done,
+    total)` counts levels (see `Progress`).
     """
     cfg = config or CompileConfig()
     B = np.asarray(bits, dtype=bool)
@@ -265,7 +289,7 @@ def compile_states(
         raise InputError(f"states must be a non-empty bool matrix, got shape {B.shape}")
     S, F = B.shape
     ordr = check_order(order if order is not None else range(F), F)
-    budget = _Budget(cfg, name)
+    budget = _Budget(cfg, name, F, progress)
     X = np.ascontiguousarray(B[:, ordr])
     packed = np.packbits(X, axis=1)
     keys = np.ascontiguousarray(packed).view(np.dtype((np.void, packed.shape[1])))[:, 0]
@@ -523,14 +547,20 @@ def _unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def compile_encoding(
-    enc: Encoding, *, order: Sequence[int] | None = None, config: CompileConfig | None = None, native: bool = True
+    enc: Encoding,
+    *,
+    order: Sequence[int] | None = None,
+    config: CompileConfig | None = None,
+    native: bool = True,
+    progress: Progress | None = None,
 ) -> Circuit:
     """The reduced OBDD of the feature projection of an encoding's hard clauses.
 
     `order` defaults to `config.order` (`auto` from the encoding's constraints, or canonical).
     With `native` (the default) every at-most-one / exactly-one group is tracked by its seen-bit
     and the binary clauses it implies are dropped; without it only groups with auxiliaries are
-    (for cross-checking: the diagram is the same either way).
+    (for cross-checking: the diagram is the same either way). `progress(done, total)` counts
+    levels (see `Progress`).
     """
     cfg = config or CompileConfig()
     task = enc.task
@@ -541,7 +571,7 @@ def compile_encoding(
         ordr = auto_order(task, enc.constraints)
     else:
         ordr = check_order(range(F), F)
-    budget = _Budget(cfg, task.name)
+    budget = _Budget(cfg, task.name, F, progress)
     fr = _Frontier(enc, ordr, native)
     states = np.zeros((1, fr.n_words), dtype=np.uint64)
     los: list[np.ndarray] = []
@@ -578,12 +608,14 @@ def compile_circuit(
     config: CompileConfig | None = None,
     space: Any = None,
     max_states: int = 200_000,
+    progress: Progress | None = None,
 ) -> Circuit:
     """Compile a task. `route`: `states` (BFS bit matrix; exact reachability), `cnf` (the
     derived hard constraints; any size), or `auto` (`cnf`, the one that scales).
 
     For `states`, `order="auto"` uses the static and invariant constraints to pick the order and
-    fixes the columns constant over the states first.
+    fixes the columns constant over the states first. `progress(done, total)` counts the
+    levels compiled (see `Progress`).
     """
     from fss_sat.constraints.base import ConstraintConfig
     from fss_sat.constraints.derive import derive_constraints
@@ -608,10 +640,10 @@ def compile_circuit(
         if remaining <= 0:
             raise SolverError(f"{task.name}: BFS passed {cfg.max_seconds:g} s (CompileConfig.max_seconds)")
         sub = CompileConfig(max_nodes=cfg.max_nodes, max_seconds=remaining, order=cfg.order)
-        return compile_states(B, order=ordr, config=sub, name=task.name)
+        return compile_states(B, order=ordr, config=sub, name=task.name, progress=progress)
     ccfg = ConstraintConfig(cooc_max_states=max_states)
     cons = constraints if constraints is not None else derive_constraints(task, rules=rules, cooc_states=cooc_states, config=ccfg)
-    return compile_encoding(encode(task, cons, ccfg), config=cfg)
+    return compile_encoding(encode(task, cons, ccfg), config=cfg, progress=progress)
 
 
 # --------------------------------------------------------------------------- passes
@@ -758,6 +790,8 @@ class CompiledCircuit:
             if keep or i == 0:
                 vals[i] = V
             Vn = V
+        if not vals:  # no features: the root is the TRUE terminal and every score is 0
+            vals = [Vn]
         return vals, picks
 
     def _buffer(self, n: int) -> np.ndarray:
@@ -902,14 +936,89 @@ class CompiledCircuit:
             out[sl][:, :, order] = Xs.T.reshape(m, n, self.n_features)
         return out
 
-    def model_count(self) -> int:
-        """Exact number of valid feature assignments (arbitrary-precision int)."""
+    def model_count(self, progress: Progress | None = None) -> int:
+        """Exact number of valid feature assignments (arbitrary-precision int).
+
+        `progress(done, total)` counts levels (the first call only; the count is cached).
+        """
         if self._count is None:
-            c = self.circuit
-            cnt = np.zeros(c.n_nodes + 1, dtype=object)  # index -1: FALSE
-            cnt[c.n_nodes - 1] = 1
-            for i in range(c.n_features - 1, -1, -1):
-                s, e = int(c.level_ptr[i]), int(c.level_ptr[i + 1])
-                cnt[s:e] = cnt[c.lo[s:e]] + cnt[c.hi[s:e]]
-            self._count = int(cnt[0])
+            self._count = count_models(self.circuit, progress=progress)
         return self._count
+
+
+# --------------------------------------------------------------------------- counting, difference
+def count_models(circuit: Circuit, *, progress: Progress | None = None) -> int:
+    """Exact number of feature assignments the circuit accepts, as a Python int.
+
+    One bottom-up pass: a node's count is the sum of its children's. Below level i at most
+    `2 ** (F - i)` paths remain, so int64 is exact while F <= 62; past that the counts are
+    Python ints (arbitrary precision, never a float or a wrapped int64).
+    """
+    c = circuit
+    F = c.n_features
+    cnt = np.zeros(c.n_nodes + 1, dtype=np.int64 if F <= 62 else object)  # index -1: FALSE
+    cnt[c.n_nodes - 1] = 1
+    for k, i in enumerate(range(F - 1, -1, -1)):
+        s, e = int(c.level_ptr[i]), int(c.level_ptr[i + 1])
+        cnt[s:e] = cnt[c.lo[s:e]] + cnt[c.hi[s:e]]
+        if progress is not None:
+            progress(k + 1, F)
+    return int(cnt[0])
+
+
+def model_outside(a: Circuit, b: Circuit) -> np.ndarray | None:
+    """A feature assignment that `a` accepts and `b` rejects (bool row), or None if none.
+
+    Both circuits must test the features in the same order (`compile_states(bits,
+    order=a.order)` gives such a `b`). Breadth-first over the product of the two diagrams,
+    level by level with numpy: pairs `(node of a, node of b or FALSE)`, deduplicated per level.
+    The first pair whose `b` side is FALSE while `a` still has a path ends the search; the
+    assignment follows that prefix (false before true) and then `a`'s lo-first path to TRUE.
+    """
+    F = a.n_features
+    if b.n_features != F or not np.array_equal(a.order, b.order):
+        raise InputError("model_outside needs two circuits over the same variable order")
+    pa = np.zeros(1, dtype=np.int64)  # level 0: the two roots
+    pb = np.zeros(1, dtype=np.int64)
+    parents: list[np.ndarray] = []  # per level: index of each pair's parent pair
+    bits: list[np.ndarray] = []  # per level: the value taken on the way into the pair
+    nb = b.n_nodes + 1
+    for i in range(F):
+        cand_a, cand_b, cand_p, cand_v = [], [], [], []
+        for v, (ca_all, cb_all) in enumerate(((a.lo, b.lo), (a.hi, b.hi))):
+            ca = ca_all[pa].astype(np.int64)
+            cb = np.where(pb >= 0, cb_all[np.maximum(pb, 0)], -1).astype(np.int64)
+            ok = ca >= 0
+            cand_a.append(ca[ok])
+            cand_b.append(cb[ok])
+            cand_p.append(np.flatnonzero(ok))
+            cand_v.append(np.full(int(ok.sum()), v, dtype=np.int8))
+        ca, cb = np.concatenate(cand_a), np.concatenate(cand_b)
+        par, val = np.concatenate(cand_p), np.concatenate(cand_v)
+        out = np.flatnonzero(cb < 0)
+        if out.size:
+            k = int(out[0])
+            level_bits = [int(val[k])]
+            j = int(par[k])
+            for lvl in range(i - 1, -1, -1):  # walk the prefix back to the root
+                level_bits.append(int(bits[lvl][j]))
+                j = int(parents[lvl][j])
+            level_bits.reverse()
+            node = int(ca[k])
+            for _ in range(i + 1, F):  # complete along a's lo-first path to TRUE
+                lo = int(a.lo[node])
+                if lo >= 0:
+                    level_bits.append(0)
+                    node = lo
+                else:
+                    level_bits.append(1)
+                    node = int(a.hi[node])
+            x = np.zeros(F, dtype=bool)
+            x[a.order] = np.asarray(level_bits, dtype=bool)
+            return x
+        _, first = np.unique(ca * nb + (cb + 1), return_index=True)
+        first.sort()  # keep the discovery order: lo children before hi children
+        pa, pb = ca[first], cb[first]
+        parents.append(par[first])
+        bits.append(val[first])
+    return None

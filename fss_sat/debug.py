@@ -6,20 +6,22 @@
   current values as weight-1 soft units over the hard clauses of `encode`), and a smallest
   unsatisfiable subset (pysat `OptUx`) of the constraint clause groups plus the state's literals.
 - `check(task)`: soundness (every reachable and every observed state satisfies the
-  constraints), completeness (feature-projected models against reachable states, with one
-  spurious model and a minimal literal core that no reachable state contains), dead and
-  constant atoms, and clauses per rule.
+  constraints), completeness (the exact number of feature-projected models, counted on the
+  compiled decision diagram, against the reachable states, with one spurious model and a
+  minimal literal core that no reachable state contains), dead and constant atoms, and
+  clauses per rule.
 
 Everything is deterministic: constraints in derivation order, atoms in canonical feature order.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from fss_sat.compiled import CompileConfig
 from fss_sat.constraints.base import Constraint, edge_of, find_cycle
 from fss_sat.domain import Task
 from fss_sat.encode import Encoding, encode
@@ -27,6 +29,10 @@ from fss_sat.errors import InputError, SolverError, StateSpaceError
 from fss_sat.statespace import StateSpace
 
 ARROW = " \u2192 "
+
+#: `progress(stage, done, total)` of `check`: stage names such as `BFS` or `counting models`,
+#: `total` None when unknown. The CLI draws one bar per stage; the library never prints.
+StageProgress = Callable[[str, int, "int | None"], None]
 
 
 # ---------------------------------------------------------------- value types
@@ -150,8 +156,10 @@ class CheckReport:
 
     `sound` is None when nothing could be checked (no BFS, no observed states); `complete` is
     None without BFS, or when the model count stopped at the cap before a spurious model
-    showed up. `atoms_from` says where dead/constant atoms come from: `bfs` (exact) or
-    `constraints` (atoms the hard clauses force; sound, possibly fewer than the truth).
+    showed up. `n_models` is exact (a Python int of any size) unless `model_count_capped`,
+    which happens only when the constraints' decision diagram does not fit its budget.
+    `atoms_from` says where dead/constant atoms come from: `bfs` (exact) or `constraints`
+    (atoms the hard clauses force; sound, possibly fewer than the truth).
     """
 
     task: str
@@ -170,6 +178,7 @@ class CheckReport:
     n_unsound_reachable: int
     unsound_example: RowViolation | None
     n_constraints: int
+    n_features: int = -1  # fluent features of the task (0: no action changes any atom)
 
     def to_json(self) -> dict:
         return {
@@ -212,19 +221,67 @@ def _is_feature_name(task: Task, name: str) -> bool:
     return name.replace(" ", "").lower() in task.index
 
 
-def _constraints(task: Task, constraints: Sequence[Constraint] | None, rules) -> tuple[Constraint, ...]:
+def _constraints(task: Task, constraints: Sequence[Constraint] | None, rules, reachable=None) -> tuple[Constraint, ...]:
     if constraints is not None:
         return tuple(constraints)
     from fss_sat.constraints.derive import derive_constraints
 
-    return derive_constraints(task, rules=rules)
+    return derive_constraints(task, rules=rules, reachable=reachable)
 
 
-def _space(task: Task, max_states: int) -> StateSpace | None:
+def _space(task: Task, max_states: int, progress: Callable[[int, int | None], None] | None = None) -> StateSpace | None:
     try:
-        return StateSpace.build(task, max_states=max_states)
+        return StateSpace.build(task, max_states=max_states, progress=progress)
     except StateSpaceError:
         return None
+
+
+def _stage(progress: StageProgress, name: str) -> Callable[[int, int | None], None]:
+    """The `(done, total)` callback of one named stage."""
+    return lambda done, total=None: progress(name, done, total)
+
+
+def _circuit(enc: Encoding, config: CompileConfig | None, progress: StageProgress | None):
+    """The compiled diagram of the constraints' feature projection, or None past its budget
+    (or when a rule cannot be projected, or the constraints have no model: the enumeration
+    fallback then counts, or finds none)."""
+    from fss_sat.compiled import compile_encoding
+
+    try:
+        return compile_encoding(enc, config=config, progress=None if progress is None else _stage(progress, "compiling"))
+    except SolverError:
+        return None
+
+
+def _exact_count(circuit, progress: StageProgress | None) -> int:
+    from fss_sat.compiled import count_models
+
+    return count_models(circuit, progress=None if progress is None else _stage(progress, "counting models"))
+
+
+def _spurious_from_circuit(circuit, reach: np.ndarray, progress: StageProgress | None) -> np.ndarray:
+    """A model of `circuit` outside the reachable rows: the product of the two diagrams."""
+    from fss_sat.compiled import compile_states, model_outside
+
+    cb = None if progress is None else _stage(progress, "spurious model")
+    unbounded = CompileConfig(max_nodes=1 << 62, max_seconds=1e9)  # at most S x F nodes: BFS already bounded S
+    states = compile_states(reach, order=circuit.order, config=unbounded, progress=cb)
+    m = model_outside(circuit, states)
+    if m is None:  # pragma: no cover - only when the counts disagree with the diagrams
+        raise SolverError("the model count says incomplete but no spurious model was found")
+    return m
+
+
+def _enumerate_models(enc: Encoding, cap: int, progress: StageProgress | None) -> tuple[list[np.ndarray], bool]:
+    """Up to `cap` feature-projected models by blocking clauses, and whether there are more."""
+    from fss_sat.models import iter_feature_models
+
+    models: list[np.ndarray] = []
+    for m in iter_feature_models(enc, cap=cap + 1):
+        models.append(m)
+        if progress is not None and len(models) % 1000 == 0:
+            progress("counting models (blocking clauses)", min(len(models), cap), cap)
+    return models, len(models) > cap
 
 
 def violation(c: Constraint, index: int, true_atoms: frozenset[str]) -> Violation | None:
@@ -362,9 +419,9 @@ def explain(
     reachability when the space has at most `max_states` states, else constraint satisfaction.
     """
     bits = state_bits(task, state)
-    cons = _constraints(task, constraints, rules)
-    enc = encode(task, cons)
     space = _space(task, max_states)
+    cons = _constraints(task, constraints, rules, reachable=space if space is not None else max_states)
+    enc = encode(task, cons)
     viol = violations(task, cons, bits)
     sat = enc.satisfies(bits)
     if not sat and not viol:  # pragma: no cover - the encoding is exact for every kind
@@ -453,21 +510,35 @@ def check(
     rules: str | Sequence[str] | None = None,
     max_states: int = 200_000,
     model_cap: int = 100_000,
+    compile_config: CompileConfig | None = None,
+    progress: StageProgress | None = None,
 ) -> CheckReport:
     """Check a constraint set (default: `derive_constraints(task, rules=rules)`) for `task`.
 
     Soundness uses the BFS states (when at most `max_states`) and the `observed` bool rows;
     an observed row is reported when it violates a constraint or, with BFS, is unreachable.
-    Completeness enumerates feature-projected models (as `count_models`, stopping past
-    `model_cap`) and compares them with the reachable states.
-    """
-    from fss_sat.models import iter_feature_models
 
+    `n_models` is the exact number of feature assignments that satisfy the constraints,
+    counted on the compiled decision diagram (`fss_sat.compiled`, a Python int, any size)
+    whenever it fits `compile_config` (default `CompileConfig()`'s node and time budget).
+    With BFS, the constraints are complete exactly when that count equals the number of
+    reachable states that satisfy them, and a spurious model comes from a product walk of the
+    diagram against the reachable states' diagram. Only when the diagram does not fit are the
+    models enumerated with blocking clauses, stopping past `model_cap`
+    (`model_count_capped`).
+
+    `progress(stage, done, total)` is called as the stages advance (`BFS`, `compiling`,
+    `counting models`, ...; `total` None when unknown). The library never prints.
+    """
     if model_cap < 1:
         raise InputError(f"model_cap must be at least 1, got {model_cap}")
-    cons = _constraints(task, constraints, rules)
+    space = _space(task, max_states, None if progress is None else _stage(progress, "BFS"))
+    if progress is not None:
+        progress("deriving constraints", 0, None)
+    cons = _constraints(task, constraints, rules, reachable=space if space is not None else max_states)
     enc = encode(task, cons)
-    space = _space(task, max_states)
+    if progress is not None:
+        progress("deriving constraints", 1, 1)
     reach = space.bit_matrix() if space is not None else None
 
     unsound_n, unsound_ex = 0, None
@@ -495,20 +566,29 @@ def check(
     checked = reach is not None or n_obs > 0
     sound = (unsound_n == 0 and not obs_viol) if checked else None
 
-    models = list(iter_feature_models(enc, cap=model_cap + 1))
-    capped = len(models) > model_cap
-    n_models = model_cap if capped else len(models)
     spurious = None
     complete: bool | None = None
-    if space is not None:
-        M = np.asarray(models[:model_cap], dtype=bool).reshape(-1, task.n_features)
-        outside = np.flatnonzero(~space.contains_many(M)) if M.shape[0] else np.zeros(0, dtype=int)
-        if outside.size:
-            m = M[int(outside[0])]
-            spurious = SpuriousModel(task.atoms_from_bits(m), literal_core(task, m, reach))
-            complete = False
-        elif not capped:
-            complete = True
+    circuit = _circuit(enc, compile_config, progress)
+    if circuit is not None:  # exact count; completeness by counting
+        n_models = _exact_count(circuit, progress)
+        capped = False
+        if space is not None:
+            complete = n_models == len(space) - unsound_n  # models ⊆ reachable  <=>  |models| = |models ∩ reachable|
+            if not complete:
+                m = _spurious_from_circuit(circuit, reach, progress)
+                spurious = SpuriousModel(task.atoms_from_bits(m), literal_core(task, m, reach))
+    else:  # too big to compile: enumerate with blocking clauses up to the cap
+        models, capped = _enumerate_models(enc, model_cap, progress)
+        n_models = model_cap if capped else len(models)
+        if space is not None:
+            M = np.asarray(models[:model_cap], dtype=bool).reshape(len(models[:model_cap]), task.n_features)
+            outside = np.flatnonzero(~space.contains_many(M)) if M.shape[0] else np.zeros(0, dtype=int)
+            if outside.size:
+                m = M[int(outside[0])]
+                spurious = SpuriousModel(task.atoms_from_bits(m), literal_core(task, m, reach))
+                complete = False
+            elif not capped:
+                complete = True
 
     if reach is not None:
         dead, const = ~reach.any(axis=0), reach.all(axis=0)
@@ -533,4 +613,5 @@ def check(
         n_unsound_reachable=unsound_n,
         unsound_example=unsound_ex,
         n_constraints=len(cons),
+        n_features=task.n_features,
     )

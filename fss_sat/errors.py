@@ -25,3 +25,7 @@ class StateSpaceError(FssSatError):
 
 class SolverError(FssSatError):
     """A solver or compiler failed or ran past its budget."""
+
+
+class PddlWarning(UserWarning):
+    """PDDL that loads but loses something on the way, such as a negative `:init` literal."""

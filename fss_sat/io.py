@@ -2,10 +2,17 @@
 
 - Probabilities CSV: a header of feature names, one row per frame, an optional first column
   `frame`, values in [0, 1]. Columns are matched by name; static-atom columns are ignored.
-- Probabilities JSONL: one s3e-style object `{"on(a,b)": 0.91, ...}` per line (`null` = 0.5).
-- States CSV: the same header with values 0 or 1.
+  An empty cell is no evidence (p = 0.5, as JSON `null`).
+- Probabilities JSONL: one s3e-style object `{"on(a,b)": 0.91, ...}` per line (`null` = 0.5);
+  values are JSON numbers (not booleans or strings); a `frame` key is ignored.
+- States CSV: the same header with values 0 or 1 (an empty cell is an error).
 
-Feature names contain commas, so header cells are quoted (`"on(a,b)"`), as the csv module does.
+Every input row gives an output row, in order. A blank line (nothing, or only spaces) or a
+row of empty cells after the header is a frame too: all no evidence for probabilities, an
+error for states. Only blank lines at the very end of a file are ignored (and blank lines
+before a CSV header). Line numbers in errors are the file's own, also after quoted
+multi-line cells. Feature names contain commas, so header cells are quoted (`"on(a,b)"`),
+as the csv module does.
 """
 
 from __future__ import annotations
@@ -13,13 +20,26 @@ from __future__ import annotations
 import csv
 import io as _io
 import json
-from collections.abc import Sequence
+import sys
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from fss_sat.domain import Task
 from fss_sat.errors import InputError
+
+#: the hint of a missing-feature error from the files the CLI reads
+CLI_MISSING_HINT = " (use --missing prior to treat as p = 0.5)"
+
+
+@dataclass(frozen=True, slots=True)
+class Frames:
+    """Probabilities `N x F` and the input's `frame` labels (None without a `frame` column)."""
+
+    P: np.ndarray
+    labels: tuple[str, ...] | None = None
 
 
 def _open_text(path: str | Path, what: str) -> str:
@@ -35,7 +55,7 @@ def _open_text(path: str | Path, what: str) -> str:
     return text
 
 
-def _header_columns(task: Task, header: Sequence[str], path: str) -> tuple[list[int | None], bool]:
+def _header_columns(task: Task, header: Sequence[str], path: str, line: int) -> tuple[list[int | None], bool]:
     """Map each CSV column to a feature index (None = ignored static atom / frame column)."""
     cols: list[int | None] = []
     has_frame = bool(header) and header[0].strip().lower() == "frame"
@@ -49,118 +69,203 @@ def _header_columns(task: Task, header: Sequence[str], path: str) -> tuple[list[
         if key in task.index:
             i = task.index[key]
             if i in seen:
-                raise InputError(f"{path}:1: column {j + 1} '{name}' duplicates column '{seen[i]}'")
+                raise InputError(f"{path}:{line}: column {j + 1} '{name}' duplicates column '{seen[i]}'")
             seen[i] = name
             cols.append(i)
         elif task.is_static_name(key):
             cols.append(None)
         else:
-            raise InputError(f"{path}:1: column {j + 1} '{name}' is not a feature of {task.name}")
+            raise InputError(f"{path}:{line}: column {j + 1} '{name}' is not a feature of {task.name}")
     return cols, has_frame
 
 
-def _missing_features(task: Task, cols: list[int | None]) -> list[int]:
-    present = {c for c in cols if c is not None}
-    return [i for i in range(task.n_features) if i not in present]
+def _csv_records(text: str, path: str | Path) -> list[tuple[int, list[str], bool]]:
+    """`(first line number, cells, blank)` per CSV record; `blank`: its text is only spaces.
 
-
-def _parse_csv(
-    task: Task, path: str | Path, *, what: str, missing: str, parse_cell
-) -> np.ndarray:
-    text = _open_text(path, what)
-    rows = list(csv.reader(_io.StringIO(text)))
-    rows = [r for r in rows if any(c.strip() for c in r)]
-    header, body = rows[0], rows[1:]
-    cols, _ = _header_columns(task, header, str(path))
-    gaps = _missing_features(task, cols)
-    if gaps and missing != "prior":
-        shown = ", ".join(task.features[i] for i in gaps[:3])
-        more = f" and {len(gaps) - 3} more" if len(gaps) > 3 else ""
-        hint = " (use --missing prior to treat as p = 0.5)" if what == "probabilities" else ""
-        raise InputError(f"{path}:1: missing feature column {shown}{more}{hint}")
-    if not body:
-        raise InputError(f"{path}: {what} file has a header but no data rows")
-    out = np.full((len(body), task.n_features), 0.5)
-    for r, row in enumerate(body):
-        line = r + 2
-        if len(row) != len(header):
-            raise InputError(f"{path}:{line}: row {r} has {len(row)} cells, header has {len(header)}")
-        for j, (c, cell) in enumerate(zip(cols, row)):
-            if c is None:
-                continue
-            out[r, c] = parse_cell(cell, f"{path}:{line}: row {r}, column '{header[j].strip()}'")
+    Blank lines are records too; the trailing ones are dropped.
+    """
+    lines = text.split("\n")
+    reader = csv.reader(_io.StringIO(text))
+    out: list[tuple[int, list[str], bool]] = []
+    prev = 0
+    try:
+        for cells in reader:
+            out.append((prev + 1, cells, not "".join(lines[prev : reader.line_num]).strip()))
+            prev = reader.line_num
+    except csv.Error as exc:
+        raise InputError(f"{path}:{reader.line_num}: invalid CSV: {exc}") from None
+    while out and out[-1][2]:
+        out.pop()
     return out
 
 
+def _parse_csv(
+    task: Task, path: str | Path, *, what: str, missing: str, parse_cell: Callable[[str, str], float]
+) -> Frames:
+    records = _csv_records(_open_text(path, what), path)
+    start = next((k for k, (_, cells, _) in enumerate(records) if any(c.strip() for c in cells)), None)
+    if start is None:
+        raise InputError(f"{path}: {what} file has no header: no cell is non-empty")
+    head_line, header, _ = records[start]
+    body = records[start + 1 :]
+    cols, has_frame = _header_columns(task, header, str(path), head_line)
+    present = {c for c in cols if c is not None}
+    gaps = [i for i in range(task.n_features) if i not in present]
+    if gaps and missing != "prior":
+        from fss_sat.features import name_some
+
+        hint = CLI_MISSING_HINT if what == "probabilities" else ""
+        raise InputError(f"{path}:{head_line}: missing feature column {name_some(task, gaps)}{hint}")
+    if not body:
+        raise InputError(f"{path}: {what} file has a header but no data rows")
+    out = np.full((len(body), task.n_features), 0.5)
+    labels: list[str] = []
+    for r, (line, row, blank) in enumerate(body):
+        if blank:
+            row = [""] * len(header)
+        elif len(row) != len(header):
+            raise InputError(f"{path}:{line}: row {r} has {len(row)} cells, header has {len(header)}")
+        if has_frame:
+            labels.append(row[0].strip())
+        for j, (c, cell) in enumerate(zip(cols, row)):
+            if c is not None:
+                out[r, c] = parse_cell(cell, f"{path}:{line}: row {r}, column '{header[j].strip()}'")
+    return Frames(out, tuple(labels) if has_frame else None)
+
+
 def _prob_cell(cell: str, where: str) -> float:
+    """A probability; an empty cell is no evidence (0.5)."""
     from fss_sat.features import check_probability
 
-    return check_probability(cell.strip(), where=where)
+    v = cell.strip()
+    return 0.5 if not v else check_probability(v, where=where)
 
 
 def _state_cell(cell: str, where: str) -> float:
     v = cell.strip()
     if v not in ("0", "1"):
-        raise InputError(f"{where}: state value '{v}' is not 0 or 1")
+        raise InputError(f"{where}: state value '{v}' is not 0 or 1" if v else f"{where}: empty cell, a state value is 0 or 1")
     return float(v)
+
+
+def read_frames(task: Task, path: str | Path, *, missing: str = "error") -> Frames:
+    """Read a Probabilities CSV or JSONL (by suffix `.jsonl`/`.json`/`.ndjson`) with its frame labels."""
+    if missing not in ("error", "prior"):
+        raise InputError(f"--missing must be 'error' or 'prior', got '{missing}'")
+    if str(path).endswith((".jsonl", ".json", ".ndjson")):
+        return Frames(read_probabilities_jsonl(task, path, missing=missing))
+    return _parse_csv(task, path, what="probabilities", missing=missing, parse_cell=_prob_cell)
 
 
 def read_probabilities(task: Task, path: str | Path, *, missing: str = "error") -> np.ndarray:
     """Read a Probabilities CSV or JSONL (by suffix `.jsonl`/`.json`) as float `N x F`."""
-    if missing not in ("error", "prior"):
-        raise InputError(f"--missing must be 'error' or 'prior', got '{missing}'")
-    if str(path).endswith((".jsonl", ".json", ".ndjson")):
-        return read_probabilities_jsonl(task, path, missing=missing)
-    return _parse_csv(task, path, what="probabilities", missing=missing, parse_cell=_prob_cell)
+    return read_frames(task, path, missing=missing).P
 
 
 def read_probabilities_jsonl(task: Task, path: str | Path, *, missing: str = "error") -> np.ndarray:
+    """One frame per line; a blank line is a frame of no evidence, trailing blank lines are ignored."""
     from fss_sat.features import probs_from_dict
 
-    text = _open_text(path, "probabilities")
-    rows = []
-    for n, line in enumerate(text.splitlines(), start=1):
+    lines = _open_text(path, "probabilities").split("\n")
+    while lines and not lines[-1].strip():
+        lines.pop()
+    rows = np.full((len(lines), task.n_features), 0.5)
+    for r, line in enumerate(lines):
+        n = r + 1
         if not line.strip():
             continue
         try:
             obj = json.loads(line)
         except json.JSONDecodeError as exc:
             raise InputError(f"{path}:{n}:{exc.colno}: invalid JSON: {exc.msg}") from None
+        except RecursionError:
+            raise InputError(f"{path}:{n}: invalid JSON: nested too deeply") from None
+        except ValueError as exc:  # e.g. an integer past Python's 4300-digit conversion limit
+            raise InputError(f"{path}:{n}: invalid JSON: {str(exc).splitlines()[0]}") from None
         if not isinstance(obj, dict):
-            raise InputError(f"{path}:{n}: expected a JSON object of atom probabilities")
+            raise InputError(f"{path}:{n}: row {r}: expected a JSON object of atom probabilities, got {type(obj).__name__}")
         obj.pop("frame", None)
         try:
-            rows.append(probs_from_dict(task, obj, missing=missing))
+            rows[r] = probs_from_dict(task, obj, missing=missing, hint=CLI_MISSING_HINT)
         except InputError as exc:
-            raise InputError(f"{path}:{n}: row {len(rows)}: {exc}") from None
-    return np.vstack(rows)
+            raise InputError(f"{path}:{n}: row {r}: {exc}") from None
+    return rows
 
 
 def read_states(task: Task, path: str | Path) -> np.ndarray:
     """Read a States CSV as bool `N x F`; every feature column must be present."""
-    return _parse_csv(task, path, what="states", missing="error", parse_cell=_state_cell).astype(bool)
+    return _parse_csv(task, path, what="states", missing="error", parse_cell=_state_cell).P.astype(bool)
 
 
-def write_states(task: Task, states: np.ndarray, path: str | Path | None = None) -> str:
-    """Write bool `N x F` as a States CSV (header in canonical order). Returns the text."""
-    arr = np.asarray(states, dtype=bool)
+def _check_shape(task: Task, arr: np.ndarray, what: str) -> np.ndarray:
     if arr.ndim != 2 or arr.shape[1] != task.n_features:
-        raise InputError(f"states have shape {arr.shape}, expected (N, {task.n_features})")
-    buf = _io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(task.features)
-    w.writerows(np.where(arr, "1", "0").tolist())
-    text = buf.getvalue()
+        raise InputError(f"{what} have shape {arr.shape}, expected (N, {task.n_features})")
+    return arr
+
+
+def _csv_cell(text: str) -> str:
+    return f'"{text.replace(chr(34), chr(34) * 2)}"' if any(c in text for c in ',"\r\n') else text
+
+
+def _bits_text(arr: np.ndarray) -> str:
+    """Bool rows as `0,1,...` lines, built as bytes (2 bytes a cell, no Python object per cell)."""
+    n, F = arr.shape
+    if F == 0:
+        return "\n" * n
+    out = np.full((n, 2 * F), ord(","), dtype=np.uint8)
+    out[:, 0::2] = arr.astype(np.uint8) + ord("0")
+    out[:, -1] = ord("\n")
+    return out.tobytes().decode("ascii")
+
+
+def states_csv_chunks(
+    task: Task, chunks: Iterable[np.ndarray], frames: Sequence[str] | None = None
+) -> Iterator[str]:
+    """A States CSV in pieces: the header (with a `frame` column when `frames` is given), then each chunk."""
+    head = ["frame"] if frames is not None else []
+    yield ",".join(_csv_cell(c) for c in [*head, *task.features]) + "\n"
+    lo = 0
+    for chunk in chunks:
+        arr = _check_shape(task, np.asarray(chunk, dtype=bool), "states")
+        text = _bits_text(arr)
+        if frames is not None:
+            labels = frames[lo : lo + len(arr)]
+            text = "".join(f"{_csv_cell(f)},{line}" for f, line in zip(labels, text.splitlines(keepends=True)))
+        lo += len(arr)
+        yield text
+
+
+def write_text(path: str | Path | None, pieces: str | Iterable[str]) -> None:
+    """Write text (or pieces of it) to `path`, or to stdout for None / `-`; `InputError` on OSError."""
+    parts = [pieces] if isinstance(pieces, str) else pieces
+    if path is None or str(path) == "-":
+        for part in parts:
+            sys.stdout.write(part)
+        return
+    try:
+        with open(path, "w") as fh:
+            for part in parts:
+                fh.write(part)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot write: {exc.strerror or exc}") from None
+
+
+def write_states(
+    task: Task, states: np.ndarray, path: str | Path | None = None, *, frames: Sequence[str] | None = None
+) -> str:
+    """Write bool `N x F` as a States CSV (header in canonical order, `frame` first when given). Returns the text."""
+    arr = _check_shape(task, np.asarray(states, dtype=bool), "states")
+    if frames is not None and len(frames) != len(arr):
+        raise InputError(f"{len(frames)} frame labels for {len(arr)} states")
+    text = "".join(states_csv_chunks(task, [arr], frames))
     if path is not None:
-        Path(path).write_text(text)
+        write_text(path, text)
     return text
 
 
 def write_probabilities(task: Task, P: np.ndarray, path: str | Path | None = None, *, digits: int = 6) -> str:
     """Write float `N x F` as a Probabilities CSV with a `frame` column."""
-    arr = np.asarray(P, dtype=float)
-    if arr.ndim != 2 or arr.shape[1] != task.n_features:
-        raise InputError(f"probabilities have shape {arr.shape}, expected (N, {task.n_features})")
+    arr = _check_shape(task, np.asarray(P, dtype=float), "probabilities")
     buf = _io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(("frame", *task.features))
@@ -168,7 +273,7 @@ def write_probabilities(task: Task, P: np.ndarray, path: str | Path | None = Non
         w.writerow((str(i), *(f"{v:.{digits}f}" for v in row)))
     text = buf.getvalue()
     if path is not None:
-        Path(path).write_text(text)
+        write_text(path, text)
     return text
 
 

@@ -2,7 +2,8 @@
 
 Every function is pure and deterministic: it returns PDDL text as a ``str``.
 Only STRIPS with ``:typing``, ``:negative-preconditions`` and ``:equality`` is used.
-``write_all`` writes every shipped file under a given root directory.
+``write_all`` writes every shipped file under a given root directory, and
+``python -m fss_sat.problems --out DIR`` does so from the shell (only under DIR).
 """
 
 from __future__ import annotations
@@ -506,10 +507,6 @@ def write_all(root: pathlib.Path) -> list[pathlib.Path]:
     return written
 
 
-if __name__ == "__main__":
-    write_all(pathlib.Path(__file__).resolve().parent.parent / "domains")
-
-
 _GENERATORS = {
     "blocksworld": (blocksworld_domain, blocksworld_problem),
     "tables": (tables_domain, tables_problem),
@@ -539,3 +536,40 @@ def generated_task(domain: str, *size: int, root: pathlib.Path | None = None):
     dpath.write_text(make_domain())
     ppath.write_text(make_problem(*size))
     return load_task(dpath, ppath)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """`python -m fss_sat.problems --out DIR`: write every shipped PDDL file under DIR, and nowhere else.
+
+    From a checkout, `--out domains` regenerates the checked-in files. Bad usage or an
+    unwritable DIR prints one `error: ...` line and returns 2.
+    """
+    import argparse
+    import sys
+
+    class _Parser(argparse.ArgumentParser):
+        def error(self, message: str) -> None:  # one line and status 2, like fss-sat
+            sys.stderr.write(f"error: {message}\n")
+            raise SystemExit(2)
+
+    parser = _Parser(prog="python -m fss_sat.problems", description="Write the shipped PDDL files under DIR.")
+    parser.add_argument("--out", metavar="DIR", help="folder to write <domain>/domain.pddl and <domain>/pNN.pddl into")
+    args = parser.parse_args(argv)
+    if not args.out:
+        sys.stderr.write("error: --out DIR is required (e.g. --out domains in a checkout)\n")
+        return 2
+    out = pathlib.Path(args.out)
+    if out.exists() and not out.is_dir():
+        sys.stderr.write(f"error: {out}: not a directory\n")
+        return 2
+    try:
+        written = write_all(out)
+    except OSError as exc:
+        sys.stderr.write(f"error: {out}: cannot write ({exc.strerror or exc})\n")
+        return 2
+    sys.stdout.write(f"wrote {len(written)} files under {out}\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

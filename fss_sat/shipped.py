@@ -30,14 +30,26 @@ class ShippedDomain:
         return self.path / f"{problem}.pddl"
 
 
+def _data_root(name: str) -> Path:
+    """The installed data package `fss_sat.<name>`, or the checkout's top-level `<name>/`.
+
+    The second case is a source tree used without any install (`python -m pytest` from a
+    checkout puts the source `fss_sat/` first on the path, where the mapping does not exist).
+    """
+    try:
+        return Path(str(files(f"fss_sat.{name}")))
+    except ModuleNotFoundError:
+        return Path(__file__).resolve().parents[1] / name
+
+
 def domains_root() -> Path:
     """Folder holding the shipped `<name>/domain.pddl` and `<name>/pNN.pddl` files."""
-    return Path(str(files("fss_sat.domains")))
+    return _data_root("domains")
 
 
 def encodings_root() -> Path:
     """Folder holding the shipped `<name>/pNN.wcnf` golden encodings."""
-    return Path(str(files("fss_sat.encodings")))
+    return _data_root("encodings")
 
 
 def list_domains() -> tuple[ShippedDomain, ...]:

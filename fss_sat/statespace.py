@@ -89,9 +89,13 @@ class StateSpace:
         *,
         config: StateSpaceConfig | None = None,
         max_states: int | None = None,
-        progress: Callable[[int], None] | None = None,
+        progress: Callable[[int, int | None], None] | None = None,
     ) -> StateSpace:
-        """BFS from the initial state. `progress(n)` is called after each layer with the count."""
+        """BFS from the initial state.
+
+        `progress(n, None)` is called after each layer with the number of states found so far
+        (the total is unknown until the search ends); the library itself never prints.
+        """
         cap = max_states if max_states is not None else (config or StateSpaceConfig()).max_states
         W = _n_words(task.n_features)
         masks = _action_masks(task, W)
@@ -136,7 +140,7 @@ class StateSpace:
             seen = np.sort(np.concatenate([seen, ckeys]))
             frontier = cand
             if progress is not None:
-                progress(total)
+                progress(total, None)
         return cls(task, np.concatenate(layers), np.concatenate(depths))
 
     # ------------------------------------------------------------ queries

@@ -981,13 +981,14 @@ class TemporalSampler(Sampler):
         self._stream = _Stream()
         return self
 
-    def update(self, probs: Any, action: ActionLike = None) -> np.ndarray:
+    def update(self, probs: Any, action: ActionLike = None, *, missing: str = "error") -> np.ndarray:
         """Take one frame (an F row or an s3e dict) and the action tried before it; return the
         current state estimate (bool F): the last state of the MAP sequence so far (see module
-        docstring). The action of the first frame of a stream is ignored."""
+        docstring). The action of the first frame of a stream is ignored. `missing="prior"`:
+        features absent from a dict are p = 0.5."""
         self._ensure_fitted()
         if isinstance(probs, Mapping):
-            row = probs_from_dict(self.task, probs)
+            row = probs_from_dict(self.task, probs, missing=missing)
         else:
             row = np.asarray(probs, dtype=float)
             if row.ndim == 2 and row.shape[0] == 1:
@@ -1048,6 +1049,8 @@ class TemporalSampler(Sampler):
             return np.zeros((0, self.task.n_features), dtype=bool)
         return np.array([*st.committed, *st.last], dtype=bool)
 
-    def __call__(self, probs: Mapping[str, float | None], action: ActionLike = None) -> dict[str, bool]:
+    def __call__(
+        self, probs: Mapping[str, float | None], action: ActionLike = None, *, missing: str = "error"
+    ) -> dict[str, bool]:
         """Streaming drop-in: `{atom: p}` (+ the action tried before this frame) -> `{atom: bool}`."""
-        return state_to_dict(self.task, self.update(probs, action))
+        return state_to_dict(self.task, self.update(probs, action, missing=missing))

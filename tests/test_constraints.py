@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from pysat.solvers import Solver
 
-from conftest import DATA, ROOT, problem_paths, run_cli, shipped_problems, space, task
+from conftest import DATA, problem_paths, run_cli, shipped_problems, space, task
 from fss_sat import load_task
 from fss_sat.constraints.base import ConstraintConfig
 from fss_sat.constraints.cooccurrence import cooccurrence_constraints
@@ -22,6 +22,7 @@ from fss_sat.constraints.static import static_constraints
 from fss_sat.encode import encode, simple_cycles
 from fss_sat.errors import InputError
 from fss_sat.models import count_models
+from fss_sat.shipped import encodings_root
 
 ENUMERABLE = [
     (d, p) for d, p in shipped_problems() if (d, p) not in {("blocksworld", "p08"), ("tables", "p05")}
@@ -130,7 +131,7 @@ def test_wcnf_text_has_var_and_rule_comments():
 
 @pytest.mark.parametrize("domain,problem", shipped_problems())
 def test_checked_in_encodings_are_current(domain, problem):
-    path = ROOT / "encodings" / domain / f"{problem}.wcnf"
+    path = encodings_root() / domain / f"{problem}.wcnf"  # the shipped encodings (the checkout's when editable)
     assert path.is_file(), f"{path} missing: run fss-sat compile --all"
     assert path.read_text() == compile_task(task(domain, problem)).to_wcnf_text(), (
         f"{path} is stale: run fss-sat compile --all"

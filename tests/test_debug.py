@@ -10,6 +10,7 @@ import pytest
 
 from conftest import DATA, problem_paths, run_cli, shipped_problems, space, task
 from fss_sat import load_task
+from fss_sat.compiled import CompileConfig
 from fss_sat.constraints.derive import derive_constraints
 from fss_sat.debug import check, explain, literal_core, violated_rows
 from fss_sat.errors import InputError
@@ -243,10 +244,15 @@ def test_check_without_bfs_and_with_a_model_cap():
     rep = check(t, max_states=10)
     assert rep.n_reachable is None and rep.complete is None and rep.sound is None
     assert rep.atoms_from == "constraints" and rep.dead_atoms == ("on(a,a)", "on(b,b)", "on(c,c)", "on(d,d)")
-    capped = check(t, model_cap=50)
+    exact = check(t, model_cap=50)  # the diagram fits its budget: an exact count, the cap unused
+    assert (exact.n_models, exact.model_count_capped, exact.complete) == (125, False, True)
+    tiny = CompileConfig(max_nodes=1)  # past the budget: blocking clauses, stopping at the cap
+    capped = check(t, model_cap=50, compile_config=tiny)
     assert capped.model_count_capped and capped.n_models == 50 and capped.complete is None
-    weak = check(t, rules="static,invariants", model_cap=200)  # 200 < 345: a spurious one still shows
+    weak = check(t, rules="static,invariants", model_cap=200, compile_config=tiny)  # 200 < 345: a spurious one still shows
     assert weak.model_count_capped and weak.complete is False and weak.spurious_example is not None
+    uncapped = check(t, rules="static,invariants", compile_config=tiny)
+    assert (uncapped.n_models, uncapped.model_count_capped, uncapped.complete) == (345, False, False)
 
 
 def test_check_is_deterministic():

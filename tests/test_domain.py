@@ -117,7 +117,7 @@ BAD_PROBLEMS = {
     "bad_undeclared_object.pddl": r"bad_undeclared_object\.pddl:\d+:\d+: undeclared object 'zz'",
     "bad_undeclared_predicate.pddl": r"bad_undeclared_predicate\.pddl:\d+:\d+: undeclared predicate 'floating'",
     "bad_type_mismatch.pddl": r"bad_type_mismatch\.pddl:\d+:\d+: type mismatch in .*'wood-table' is a table",
-    "bad_other_domain.pddl": r"bad_other_domain\.pddl:\d+: problem is for domain 'gripper'",
+    "bad_other_domain.pddl": r"bad_other_domain\.pddl:\d+:\d+: problem is for domain 'gripper'",
     "bad_arity.pddl": r"bad_arity\.pddl:\d+:\d+: predicate 'robot-gripping' takes 1 arguments, got 2",
 }
 
@@ -138,10 +138,10 @@ def test_missing_file_raises_input_error():
 @pytest.mark.parametrize(
     "name,pattern",
     [
-        ("unsupported_when.pddl", r"unsupported_when\.pddl:\d+: action 'push': unsupported effect conditional effect \(when\)"),
-        ("unsupported_forall.pddl", r"unsupported_forall\.pddl:\d+: action 'clean': unsupported precondition universal quantifier \(forall\)"),
-        ("unsupported_numeric.pddl", r"unsupported_numeric\.pddl: numeric fluents \(:functions\) are not supported"),
-        ("unsupported_or.pddl", r"unsupported_or\.pddl:\d+: action 'go': unsupported precondition disjunction \(or\)"),
+        ("unsupported_when.pddl", r"unsupported_when\.pddl:\d+:\d+: action 'push': unsupported effect conditional effect \(when\)"),
+        ("unsupported_forall.pddl", r"unsupported_forall\.pddl:\d+:\d+: action 'clean': unsupported precondition universal quantifier \(forall\)"),
+        ("unsupported_numeric.pddl", r"unsupported_numeric\.pddl:\d+:\d+: numeric fluents \(:functions\) are not supported"),
+        ("unsupported_or.pddl", r"unsupported_or\.pddl:\d+:\d+: action 'go': unsupported precondition disjunction \(or\)"),
     ],
 )
 def test_unsupported_constructs_are_named(name, pattern):
@@ -156,8 +156,9 @@ def test_unknown_atom_names_the_atom():
 
 
 def test_shipped_files_match_generator():
-    from conftest import ROOT
     from fss_sat.problems import shipped_files
+    from fss_sat.shipped import domains_root
 
+    root = domains_root()  # the installed package data (the checkout's domains/ when editable); read only
     for rel, text in shipped_files().items():
-        assert (ROOT / "domains" / rel).read_text() == text, f"domains/{rel} is stale: run python -m fss_sat.problems"
+        assert (root / rel).read_text() == text, f"domains/{rel} is stale: run python -m fss_sat.problems --out domains"

@@ -473,7 +473,8 @@ def test_cli_temporal_without_actions_to_stdout(tmp_path):
     assert r.returncode == 0, r.stderr
     assert len(r.stdout.splitlines()) == 5
     want = exact("tables", "p01", TransitionModel()).predict_sequence(P)
-    rows = np.array([[c == "1" for c in line.split(",")] for line in r.stdout.splitlines()[1:]])
+    assert r.stdout.startswith("frame,")  # the input's frame column is kept
+    rows = np.array([[c == "1" for c in line.split(",")[1:]] for line in r.stdout.splitlines()[1:]])
     assert np.array_equal(rows, want)
 
 

@@ -18,11 +18,12 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from fss_sat.errors import InputError, StateSpaceError
+
+if TYPE_CHECKING:  # pragma: no cover - numpy loads when the benchmark runs, not at `--help`
+    import numpy as np
 
 DEFAULT_PROBLEMS = {
     "tables": "p03",
@@ -132,11 +133,10 @@ class BenchReport:
 
 
 def default_domains_dir() -> Path:
-    """`./domains` when present, else the repository's `domains/` next to the package."""
-    here = Path("domains")
-    if here.is_dir():
-        return here
-    return Path(__file__).resolve().parents[2] / "domains"
+    """The shipped domains, wherever the package is installed (the checkout's `domains/` when editable)."""
+    from fss_sat.shipped import domains_root
+
+    return domains_root()
 
 
 def resolve_problems(domains: Sequence[str], problems: Sequence[str] | None, domains_dir: Path) -> tuple[ProblemRef, ...]:
@@ -203,8 +203,16 @@ def _noise_model(est: Any, task):
     return est if isinstance(est, NoiseModel) else preset(str(est), task)
 
 
-def run_bench(cfg: BenchConfig, progress: Callable[[str], None] | None = None) -> BenchReport:
-    """Run every (problem, estimator, sampler) over all seeds and score the pooled test frames."""
+def run_bench(
+    cfg: BenchConfig,
+    progress: Callable[[int, int | None], None] | None = None,
+    status: Callable[[str], None] | None = None,
+) -> BenchReport:
+    """Run every (problem, estimator, sampler) over all seeds and score the pooled test frames.
+
+    `progress(done, total)` counts test frames run (problems x estimators x seeds x samplers x
+    frames); `status(text)` names the block being run. Neither prints by itself.
+    """
     from fss_sat import metrics as M
     from fss_sat.registry import SamplerSpec, sampler_names
 
@@ -217,7 +225,7 @@ def run_bench(cfg: BenchConfig, progress: Callable[[str], None] | None = None) -
             raise InputError(f"unknown sampler '{s}': choose from {', '.join(known)}")
     client = _connect(cfg.dask) if isinstance(cfg.dask, str) else None
     try:
-        return _run(cfg, spec, thresholds, client if client is not None else cfg.dask, progress, t_start)
+        return _run(cfg, spec, thresholds, client if client is not None else cfg.dask, progress, status, t_start)
     finally:
         if client is not None:
             client.close()
@@ -237,7 +245,9 @@ def _connect(address: str):
         raise InputError(f"cannot connect to the Dask scheduler at {address}: {exc}") from None
 
 
-def _run(cfg: BenchConfig, spec, thresholds, dask, progress, t_start: float) -> BenchReport:
+def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: float) -> BenchReport:
+    import numpy as np
+
     from fss_sat import metrics as M
     from fss_sat.batch import SamplerJob, run_many
     from fss_sat.domain import load_task
@@ -247,7 +257,18 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, t_start: float) -> 
 
     results: list[BenchResult] = []
     notes: list[ProblemNote] = []
+    per_block = len(cfg.seeds) * cfg.frames  # test frames of one (problem, estimator, sampler)
+    total = len(cfg.problems) * len(cfg.estimators) * len(cfg.samplers) * per_block
+    done = 0
+
+    def report(n: int, _total: int | None = None) -> None:
+        if progress is not None:
+            progress(done + n, total)
+
+    report(0)
     for ref in cfg.problems:
+        if status is not None:
+            status(f"{ref.domain}/{ref.problem}: BFS and random walks")
         task = load_task(ref.domain_path, ref.problem_path)
         try:
             space = StateSpace.build(task, max_states=cfg.max_states)
@@ -273,10 +294,13 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, t_start: float) -> 
                 for name in samplers:
                     work.append((SamplerJob(ref.domain_path, ref.problem_path, name, spec, train.states, P_train), P))
                     meta.append((name, test.states, P, opt))
-            if progress is not None:
-                progress(f"{task.name} {model.name}: {len(work)} runs of {', '.join(samplers)}")
+            if status is not None:
+                status(f"{task.name} {model.name}: {len(work)} runs of {', '.join(samplers)}")
             # every seed x sampler run of this estimator in one parallel map (chunks of ~100 frames)
-            for (name, Y_true, P, opt), res in zip(meta, run_many(work, thresholds=thresholds, chunk=cfg.chunk, n_jobs=cfg.n_jobs, dask=dask)):
+            runs = run_many(work, thresholds=thresholds, chunk=cfg.chunk, n_jobs=cfg.n_jobs, dask=dask, progress=report)
+            done += len(cfg.samplers) * per_block  # skipped samplers count as done
+            report(0)
+            for (name, Y_true, P, opt), res in zip(meta, runs):
                 acc = pooled[name]
                 acc["Y"].append(Y_true)
                 acc["S"].append(res.scores)
@@ -364,6 +388,8 @@ def markdown_table(report: BenchReport) -> str:
 
 def write_plots(report: BenchReport, out_dir: str | Path) -> list[Path]:
     """PR curves per (problem, estimator) with AUC in the legend, validity bars per problem."""
+    import numpy as np
+
     try:
         import matplotlib
     except ImportError:  # pragma: no cover - optional extra
@@ -514,19 +540,19 @@ def config_from_args(args) -> BenchConfig:
 
 
 def run(args) -> int:
-    from fss_sat.cli.common import console
+    import importlib.util
 
+    from fss_sat.cli.common import check_output_dir, check_output_path, console, progress_bar, show_progress
+    from fss_sat.io import write_text
+
+    check_output_path(args.json, "--json output")
+    check_output_dir(args.plots, "--plots")
+    if args.plots and importlib.util.find_spec("matplotlib") is None:
+        raise InputError("--plots needs matplotlib: pip install 'fss_sat[plot]'")
     cfg = config_from_args(args)
     err = console(stderr=True)
-    show = sys.stderr.isatty()
-    status = err.status("bench") if show else None
-    if status is not None:
-        status.start()
-    try:
-        report = run_bench(cfg, progress=(lambda msg: status.update(msg)) if status is not None else None)
-    finally:
-        if status is not None:
-            status.stop()
+    with progress_bar("bench", enabled=show_progress()) as bar:  # frames run; only on a terminal
+        report = run_bench(cfg, progress=bar, status=bar.describe)
     table = markdown_table(report)
     if args.json == "-":
         sys.stderr.write(table)
@@ -534,7 +560,7 @@ def run(args) -> int:
     else:
         sys.stdout.write(table)
         if args.json:
-            Path(args.json).write_text(json.dumps([r.to_dict() for r in report.rows], indent=2) + "\n")
+            write_text(args.json, json.dumps([r.to_dict() for r in report.rows], indent=2) + "\n")
     if args.plots:
         for path in write_plots(report, args.plots):
             err.print(f"wrote {path}")

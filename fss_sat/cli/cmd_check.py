@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
-from fss_sat.cli.common import add_task_args, console, print_json, task_from
-from fss_sat.debug import CheckReport, check
+from typing import TYPE_CHECKING
+
+from fss_sat.cli.common import add_task_args, console, print_json, progress_stages, show_progress, task_from
 from fss_sat.errors import InputError
-from fss_sat.io import read_states
+
+if TYPE_CHECKING:  # pragma: no cover - the solver stack loads in `run`, not at `--help`
+    from fss_sat.debug import CheckReport
 
 SHOW_GROUPS = 30  # groups of observed rows listed in the human table (JSON lists every row)
 
@@ -17,7 +20,11 @@ def register(sub) -> None:
     p.add_argument("--rules", default=None, help="constraint rules (default: all sound ones)")
     p.add_argument("--max-states", type=int, default=200_000, help="BFS cap (default %(default)s)")
     p.add_argument(
-        "--model-cap", type=int, default=100_000, help="stop counting models past this (default %(default)s)"
+        "--model-cap",
+        type=int,
+        default=100_000,
+        help="models are counted exactly on the compiled decision diagram; only when it passes its node "
+        "budget are they enumerated, stopping past this many (default %(default)s)",
     )
     p.add_argument("--json", action="store_true", help="machine-readable output on stdout")
     p.set_defaults(func=run)
@@ -28,9 +35,16 @@ def run(args) -> int:
         raise InputError(f"--max-states must be positive, got {args.max_states}")
     if args.model_cap < 1:
         raise InputError(f"--model-cap must be positive, got {args.model_cap}")
+    from fss_sat.debug import check
+    from fss_sat.io import read_states
+
     task = task_from(args)
     observed = read_states(task, args.states) if args.states else None
-    rep = check(task, observed=observed, rules=args.rules, max_states=args.max_states, model_cap=args.model_cap)
+    with progress_stages(enabled=show_progress()) as progress:  # bars on a terminal's stderr only
+        rep = check(
+            task, observed=observed, rules=args.rules, max_states=args.max_states, model_cap=args.model_cap,
+            progress=progress,
+        )
     if args.json:
         print_json(rep.to_json())
     else:
@@ -51,7 +65,9 @@ def render(rep: CheckReport) -> None:
     t.add_column("")
     t.add_column("")
     reach = "more than --max-states (no BFS)" if rep.n_reachable is None else str(rep.n_reachable)
-    models = f"{rep.n_models}+ (stopped at --model-cap)" if rep.model_count_capped else str(rep.n_models)
+    models = f"{rep.n_models}+ (stopped at --model-cap)" if rep.model_count_capped else f"{rep.n_models} (exact)"
+    if rep.n_features == 0:
+        t.add_row("fluent features", "0 (every state is :init)")
     t.add_row("reachable states", reach)
     t.add_row("constraints", str(rep.n_constraints))
     t.add_row("models (projected on features)", models)

@@ -6,12 +6,10 @@ import sys
 import time
 from pathlib import Path
 
-from fss_sat.cli.common import console
+from fss_sat.cli.common import check_output_dir, check_output_path, console
 from fss_sat.constraints.base import ConstraintConfig
-from fss_sat.constraints.derive import compile_task, parse_rules
-from fss_sat.domain import load_task
 from fss_sat.errors import InputError
-from fss_sat.io import read_states
+from fss_sat.shipped import domains_root
 
 
 def register(sub) -> None:
@@ -24,31 +22,35 @@ def register(sub) -> None:
     p.add_argument("--max-cycle-length", type=int, default=ConstraintConfig().max_cycle_length)
     p.add_argument("-o", "--output", metavar="OUT.wcnf", help="output file (default: stdout)")
     p.add_argument("--all", action="store_true", help="compile every problem under --domains-dir into --out-dir")
-    p.add_argument("--domains-dir", default="domains")
-    p.add_argument("--out-dir", default="encodings")
+    p.add_argument("--domains-dir", default=None, help="folder of <name>/domain.pddl (default: the shipped domains)")
+    p.add_argument("--out-dir", default="encodings", help="where --all writes <name>/pNN.wcnf (default: ./encodings)")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
+    from fss_sat.constraints.derive import compile_task, parse_rules
+    from fss_sat.domain import load_task
+    from fss_sat.io import read_states, write_text
+
     cfg = ConstraintConfig(cycle_encoding=args.cycle_encoding, max_cycle_length=args.max_cycle_length)
     rules = parse_rules(args.rules)
     if args.all:
         if args.domain or args.problem:
             raise InputError("--all takes no DOMAIN PROBLEM")
-        return _compile_all(Path(args.domains_dir), Path(args.out_dir), rules, cfg)
+        domains = Path(args.domains_dir) if args.domains_dir else domains_root()
+        check_output_dir(args.out_dir, "encodings")
+        return _compile_all(domains, Path(args.out_dir), rules, cfg)
     if not (args.domain and args.problem):
         raise InputError("compile needs DOMAIN PROBLEM (or --all)")
+    check_output_path(args.output, "WCNF output")
     task = load_task(args.domain, args.problem)
     cooc = read_states(task, args.cooc_states) if args.cooc_states else None
     t0 = time.perf_counter()
     enc = compile_task(task, rules=rules, cooc_states=cooc, config=cfg)
     elapsed = time.perf_counter() - t0
     text = enc.to_wcnf_text()
-    if args.output:
-        Path(args.output).write_text(text)
-    else:
-        sys.stdout.write(text)
-    _summary(enc, elapsed, stderr=not args.output)
+    write_text(args.output or "-", text)
+    _summary(enc, elapsed, stderr=args.output in (None, "-"))
     return 0
 
 
@@ -64,6 +66,9 @@ def _summary(enc, elapsed: float, *, stderr: bool) -> None:
 
 
 def _compile_all(domains: Path, out: Path, rules, cfg) -> int:
+    from fss_sat.constraints.derive import compile_task
+    from fss_sat.domain import load_task
+
     if not domains.is_dir():
         raise InputError(f"{domains}: domains directory not found")
     for ddir in sorted(p for p in domains.iterdir() if (p / "domain.pddl").is_file()):

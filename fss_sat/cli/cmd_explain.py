@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from fss_sat.cli.common import add_task_args, console, print_json, task_from
-from fss_sat.debug import Explanation, explain
 from fss_sat.errors import InputError
-from fss_sat.io import read_states
+
+if TYPE_CHECKING:  # pragma: no cover - the solver stack loads in `run`, not at `--help`
+    from fss_sat.debug import Explanation
 
 
 def register(sub) -> None:
@@ -31,6 +34,9 @@ def run(args) -> int:
         raise InputError("give exactly one of --state or --state-file")
     if args.max_states < 1:
         raise InputError(f"--max-states must be positive, got {args.max_states}")
+    from fss_sat.debug import explain
+    from fss_sat.io import read_states
+
     task = task_from(args)
     if args.state is not None:
         state = args.state.split()

@@ -9,12 +9,8 @@ from __future__ import annotations
 
 import sys
 
-import numpy as np
-
-from fss_sat.cli.common import add_task_args, console, progress_bar, task_from
+from fss_sat.cli.common import add_task_args, check_output_path, console, progress_bar, task_from
 from fss_sat.errors import InputError
-from fss_sat.io import read_probabilities, read_states, write_states
-from fss_sat.registry import SamplerSpec, TrainingData, make_sampler
 
 #: BFS cap under which `--temporal` uses exact filtering / Viterbi instead of fixed-lag MaxSAT
 TEMPORAL_MAX_STATES = 200_000
@@ -54,10 +50,17 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    import numpy as np
+
+    from fss_sat.io import read_frames, read_probabilities, read_states, write_states
+    from fss_sat.registry import SamplerSpec, TrainingData, make_sampler
+
+    check_output_path(args.output, "states output")
     task = task_from(args)
-    P = read_probabilities(task, args.probs, missing=args.missing)
+    frames = read_frames(task, args.probs, missing=args.missing)
+    P = frames.P
     if args.temporal:
-        return _run_temporal(args, task, P)
+        return _run_temporal(args, task, P, frames.labels)
     if args.actions:
         raise InputError("--actions needs --temporal")
     train_states = read_states(task, args.train) if args.train else None
@@ -79,16 +82,14 @@ def run(args) -> int:
             res = getattr(sampler, "result_", None)
             timed_out += res.n_timed_out if res is not None else 0
             bar.advance(min(chunk, P.shape[0] - lo))
-    text = write_states(task, out, args.output)
-    if not args.output:
-        sys.stdout.write(text)
+    write_states(task, out, args.output or "-", frames=frames.labels)
     if timed_out:
         console(stderr=True).print(f"warning: {timed_out} frame(s) hit the timeout; their states are the best found")
     return 0
 
 
-def _run_temporal(args, task, P) -> int:
-    from fss_sat.io import read_actions
+def _run_temporal(args, task, P, labels) -> int:
+    from fss_sat.io import read_actions, write_states
     from fss_sat.temporal import TemporalSampler, TransitionModel
 
     actions = read_actions(task, args.actions, n_frames=P.shape[0]) if args.actions else None
@@ -98,9 +99,7 @@ def _run_temporal(args, task, P) -> int:
         threshold=args.threshold, rules=args.rules, timeout=args.timeout, max_states=TEMPORAL_MAX_STATES,
     ).fit()
     out = sampler.predict_sequence(P, actions)
-    text = write_states(task, out, args.output)
-    if not args.output:
-        sys.stdout.write(text)
+    write_states(task, out, args.output or "-", frames=labels)
     timed_out = getattr(sampler, "window_timeouts_", 0)
     if timed_out:
         console(stderr=True).print(f"warning: {timed_out} window(s) hit the timeout; their states are the best found")

@@ -9,6 +9,7 @@ sound rule; `cooc` from observed states is only as sound as the observations.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -38,11 +39,13 @@ def derive_constraints(
     rules: str | Sequence[str] | None = None,
     cooc_states: np.ndarray | None = None,
     config: ConstraintConfig | None = None,
+    reachable: Any = None,
 ) -> tuple[Constraint, ...]:
     """Every constraint of the selected rules, deterministic in order and content.
 
     Without `cooc_states`, `cooc` uses the BFS-reachable states and is skipped (not guessed)
-    when there are more than `config.cooc_max_states`.
+    when there are more than `config.cooc_max_states`. `reachable` saves that BFS when the
+    caller already ran it: the `StateSpace`, or an int N when BFS stopped past N states.
     """
     cfg = config or ConstraintConfig()
     chosen = parse_rules(rules)
@@ -60,7 +63,7 @@ def derive_constraints(
     if "invariants" in chosen:
         out.extend(invariants)
     if "cooc" in chosen:
-        out.extend(_cooc(task, cooc_states, cfg))
+        out.extend(_cooc(task, cooc_states, cfg, reachable))
     if "cycles" in chosen:
         from fss_sat.constraints.cycles import cycle_constraints
 
@@ -68,13 +71,19 @@ def derive_constraints(
     return tuple(out)
 
 
-def _cooc(task: Task, states: np.ndarray | None, cfg: ConstraintConfig) -> tuple[Constraint, ...]:
+def _cooc(task: Task, states: np.ndarray | None, cfg: ConstraintConfig, reachable: Any = None) -> tuple[Constraint, ...]:
     from fss_sat.constraints.cooccurrence import cooccurrence_constraints
 
     if states is not None:
         return cooccurrence_constraints(task, states, source="observed states")
     from fss_sat.statespace import StateSpace
 
+    if isinstance(reachable, int) and reachable >= cfg.cooc_max_states:
+        return ()  # the caller's BFS already passed the cap
+    if isinstance(reachable, StateSpace):
+        if len(reachable) > cfg.cooc_max_states:
+            return ()
+        return cooccurrence_constraints(task, reachable.bit_matrix(), source="reachable states")
     try:
         space = StateSpace.build(task, max_states=cfg.cooc_max_states)
     except StateSpaceError:

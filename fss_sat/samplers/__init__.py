@@ -1,22 +1,47 @@
-"""Samplers: map per-feature probabilities to states, scores, marginals and samples."""
+"""Samplers: map per-feature probabilities to states, scores, marginals and samples.
 
-from fss_sat.samplers.base import NotFittedError, Sampler, log_likelihood, log_odds, logit
-from fss_sat.samplers.compiled import CompiledSampler
-from fss_sat.samplers.exact import ExactSampler
-from fss_sat.samplers.greedy import GreedyCoocSampler
-from fss_sat.samplers.maxsat import MaxSatResult, MaxSatSampler
-from fss_sat.samplers.threshold import ThresholdSampler
+Names load on first use (PEP 562): `fss_sat.samplers.base` does not pull in the MaxSAT
+solver (pysat) or torch until a sampler that needs one is asked for.
+"""
 
-__all__ = [
-    "CompiledSampler",
-    "ExactSampler",
-    "GreedyCoocSampler",
-    "MaxSatResult",
-    "MaxSatSampler",
-    "NotFittedError",
-    "Sampler",
-    "ThresholdSampler",
-    "log_likelihood",
-    "log_odds",
-    "logit",
-]
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+_LAZY: dict[str, str] = {
+    "CompiledSampler": "fss_sat.samplers.compiled",
+    "ExactSampler": "fss_sat.samplers.exact",
+    "GreedyCoocSampler": "fss_sat.samplers.greedy",
+    "MaxSatResult": "fss_sat.samplers.maxsat",
+    "MaxSatSampler": "fss_sat.samplers.maxsat",
+    "NotFittedError": "fss_sat.samplers.base",
+    "Sampler": "fss_sat.samplers.base",
+    "ThresholdSampler": "fss_sat.samplers.threshold",
+    "log_likelihood": "fss_sat.samplers.base",
+    "log_odds": "fss_sat.samplers.base",
+    "logit": "fss_sat.samplers.base",
+}
+
+__all__ = sorted(_LAZY)
+
+if TYPE_CHECKING:
+    from fss_sat.samplers.base import NotFittedError, Sampler, log_likelihood, log_odds, logit
+    from fss_sat.samplers.compiled import CompiledSampler
+    from fss_sat.samplers.exact import ExactSampler
+    from fss_sat.samplers.greedy import GreedyCoocSampler
+    from fss_sat.samplers.maxsat import MaxSatResult, MaxSatSampler
+    from fss_sat.samplers.threshold import ThresholdSampler
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'fss_sat.samplers' has no attribute '{name}'")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

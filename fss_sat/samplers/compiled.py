@@ -18,7 +18,7 @@ import numpy as np
 
 from fss_sat.compiled import Circuit, CompileConfig, CompiledCircuit, compile_circuit
 from fss_sat.errors import SolverError
-from fss_sat.samplers.base import Sampler, log_odds, rng_of
+from fss_sat.samplers.base import Sampler, log_odds
 
 
 class CompiledSampler(Sampler):
@@ -53,14 +53,18 @@ class CompiledSampler(Sampler):
         self.backend = backend
         self.timeout = timeout
 
-    def fit(self, states: np.ndarray | None = None, *, constraints: Any = None, space: Any = None) -> CompiledSampler:
+    def fit(
+        self, states: np.ndarray | None = None, *, constraints: Any = None, space: Any = None, progress: Any = None
+    ) -> CompiledSampler:
         """Compile once. `states`: observed ground truth for the co-occurrence rule (`cnf` route;
         the `states` route uses the BFS-reachable states); `constraints` replaces derivation;
-        `space` reuses a `StateSpace` for the `states` route."""
+        `space` reuses a `StateSpace` for the `states` route; `progress(done, total)` follows
+        the compilation level by level (`fss_sat.compiled.Progress`)."""
+        self._validate_params()
         try:
             circuit = compile_circuit(
                 self.task, route=self.route, rules=self.rules, cooc_states=states, constraints=constraints,
-                config=self.config, space=space, max_states=self.max_states,
+                config=self.config, space=space, max_states=self.max_states, progress=progress,
             )
         except SolverError as err:
             if not self.fallback:
@@ -110,14 +114,14 @@ class CompiledSampler(Sampler):
 
     def sample(self, P: np.ndarray, n: int = 1, random_state: Any = None) -> np.ndarray:
         """Exact posterior samples, bool `(N, n, F)`; `samples_exact_` says so."""
-        arr = self._check(P)
+        arr, n, rng = self._check_sample(P, n, random_state)
         if self.fallback_ is not None:
             fb = self._fallback()
-            out = fb.sample(arr, n, random_state)
+            out = fb.sample(arr, n, rng)
             self.samples_exact_ = fb.samples_exact_
             return out
         self.samples_exact_ = True
-        return self.compiled_.sample(log_odds(arr, self.threshold), n, rng_of(random_state))
+        return self.compiled_.sample(log_odds(arr, self.threshold), n, rng)
 
     def log_partition(self, P: np.ndarray) -> np.ndarray:
         """`log sum_{valid x} exp(x . w)` per frame (compiled only)."""

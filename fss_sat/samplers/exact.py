@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from fss_sat.samplers.base import Sampler, log_odds, rng_of
+from fss_sat.samplers.base import Sampler, log_odds
 from fss_sat.statespace import StateSpace
 
 
@@ -26,6 +26,7 @@ class ExactSampler(Sampler):
 
     def fit(self, states: np.ndarray | None = None, *, space: StateSpace | None = None) -> ExactSampler:
         """Enumerate the reachable states (or reuse `space`). `states` is ignored: validity is BFS."""
+        self._validate_params()
         self.space_ = space if space is not None else StateSpace.build(self.task, max_states=self.max_states)
         self.states_ = self.space_.bit_matrix()
         self._M = self.states_.astype(np.float64)
@@ -52,7 +53,8 @@ class ExactSampler(Sampler):
         return out
 
     def predict(self, P: np.ndarray) -> np.ndarray:
-        return self.states_[self.map_indices(P)]
+        idx = self.map_indices(P)  # fits on first use, so before `states_` is read
+        return self.states_[idx]
 
     def posterior(self, P: np.ndarray) -> np.ndarray:
         """`N x S` posterior over reachable states."""
@@ -87,8 +89,7 @@ class ExactSampler(Sampler):
 
     def sample(self, P: np.ndarray, n: int = 1, random_state: Any = None) -> np.ndarray:
         """Exact posterior samples, shape (N, n, F)."""
-        rng = rng_of(random_state)
-        arr = self._check(P)
+        arr, n, rng = self._check_sample(P, n, random_state)
         out = np.empty((arr.shape[0], n, arr.shape[1]), dtype=bool)
         for sl in self._chunks(arr.shape[0]):
             post = self.posterior(arr[sl])

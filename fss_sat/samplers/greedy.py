@@ -8,15 +8,21 @@ Exactly as the paper's text describes it:
    canceled features false.
 Reference states are given ground truth (`fit(states)`), or by default the BFS-reachable states.
 A feature never true in the reference states co-occurs with nothing, as in the paper's matrix.
+
+`sample` draws from greedy's own stochastic version, not from the constrained posterior: each
+draw is `x_i ~ Bernoulli(p_i)` independently, then step 3 applied to the drawn true features
+(cancelers still visited in descending probability).
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 
 from fss_sat.constraints.cooccurrence import cooccurrence_matrix
 from fss_sat.errors import InputError
-from fss_sat.samplers.base import Sampler
+from fss_sat.samplers.base import Sampler, bernoulli
 
 
 class GreedyCoocSampler(Sampler):
@@ -27,6 +33,7 @@ class GreedyCoocSampler(Sampler):
         self.max_states = max_states
 
     def fit(self, states: np.ndarray | None = None) -> GreedyCoocSampler:
+        self._validate_params()
         if states is None:
             from fss_sat.statespace import StateSpace
 
@@ -43,13 +50,11 @@ class GreedyCoocSampler(Sampler):
         self.fitted_ = True
         return self
 
-    def _cancel(self, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(state, canceled mask) for each frame."""
-        arr = self._check(P)
+    def _cancel(self, arr: np.ndarray, on: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(state, canceled mask) for each checked frame `arr` whose true features are `on`."""
         if arr.shape[0] <= 8:
-            return self._cancel_bitmask(arr)
+            return self._cancel_bitmask(arr, on)
         N, F = arr.shape
-        on = arr >= self.threshold
         order = np.argsort(-arr, axis=1, kind="stable")  # descending probability, ties by column
         canceled = np.zeros((N, F), dtype=bool)
         rows = np.arange(N)
@@ -65,14 +70,13 @@ class GreedyCoocSampler(Sampler):
             canceled[live] |= hit
         return on & ~canceled, canceled & on
 
-    def _cancel_bitmask(self, arr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _cancel_bitmask(self, arr: np.ndarray, on: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per-frame path on Python-int bitmasks: one AND-NOT per surviving canceler.
 
         A surviving canceler has no surviving higher-probability mutex partner (that partner
         would have canceled it), so clearing all of its partners equals the paper's rule.
         """
         N, F = arr.shape
-        on = arr >= self.threshold
         state = np.zeros((N, F), dtype=bool)
         for r in range(N):
             true_idx = np.flatnonzero(on[r])
@@ -88,13 +92,22 @@ class GreedyCoocSampler(Sampler):
         return state, on & ~state
 
     def predict(self, P: np.ndarray) -> np.ndarray:
-        return self._cancel(P)[0]
+        arr = self._check(P)
+        return self._cancel(arr, arr >= self.threshold)[0]
 
     def predict_proba(self, P: np.ndarray) -> np.ndarray:
         """Raw p with canceled features set to 0."""
         arr = self._check(P)
-        _, canceled = self._cancel(arr)
+        _, canceled = self._cancel(arr, arr >= self.threshold)
         return np.where(canceled, 0.0, arr)
+
+    def sample(self, P: np.ndarray, n: int = 1, random_state: Any = None) -> np.ndarray:
+        """Draws of greedy's stochastic version (not the constrained posterior): per frame and
+        draw, `x_i ~ Bernoulli(p_i)` independently, then the paper's cancelling on `x`. Bool (N, n, F)."""
+        arr, n, rng = self._check_sample(P, n, random_state)
+        N, F = arr.shape
+        drawn = bernoulli(arr, n, rng).reshape(N * n, F)
+        return self._cancel(np.repeat(arr, n, axis=0), drawn)[0].reshape(N, n, F)
 
     def cancel_pairs(self, probs: np.ndarray) -> list[tuple[str, str]]:
         """`(canceled, canceler)` pairs applied on one frame, in visiting order (the paper's Fig. 1d list).

@@ -235,12 +235,11 @@ class MaxSatSampler(Sampler):
         for the co-occurrence rule (default: the reachable states when enumerable)."""
         from fss_sat.constraints.derive import derive_constraints
 
+        self._validate_params()
         if self.backend not in BACKENDS:
             raise InputError(f"unknown MaxSAT backend '{self.backend}': choose from {', '.join(BACKENDS)}")
         if self.cycles not in ("lazy", "eager"):
             raise InputError(f"cycles must be 'lazy' or 'eager', got '{self.cycles}'")
-        if not self.scale >= 1:
-            raise InputError(f"scale must be at least 1, got {self.scale}")
         cfg = ConstraintConfig(cycle_encoding=self.cycle_encoding, cooc_max_states=self.max_states)
         cons = constraints if constraints is not None else derive_constraints(self.task, rules=self.rules, cooc_states=states, config=cfg)
         self.constraints_ = cons
@@ -301,6 +300,8 @@ class MaxSatSampler(Sampler):
         lits = [int(i + 1) if g else -int(i + 1) for i, g in enumerate(greedy)]
         if self.fast_path and self._feas.feasible(lits) and self._cycle_in(greedy) is None:
             return greedy, False, True
+        if not weights.any():  # every valid state is optimal (and RC2 cannot take zero soft clauses)
+            return self._repair(lits), False, False
         deadline = None if self.timeout is None else time.perf_counter() + self.timeout
         while True:
             left = None if deadline is None else max(1e-3, deadline - time.perf_counter())
@@ -395,8 +396,7 @@ class MaxSatSampler(Sampler):
 
     def sample(self, P: np.ndarray, n: int = 1, random_state: Any = None) -> np.ndarray:
         """Valid states: exact posterior draws when enumerable, perturb-and-MAP otherwise. (N, n, F)."""
-        arr = self._check(P)
-        rng = rng_of(random_state)
+        arr, n, rng = self._check_sample(P, n, random_state)
         if self.backend == "compiled":
             out = self._compiled().sample(arr, n, rng)
             self.samples_exact_ = self._backend.samples_exact_

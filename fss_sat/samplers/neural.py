@@ -22,7 +22,7 @@ import numpy as np
 from fss_sat.domain import Task
 from fss_sat.errors import InputError
 from fss_sat.features import check_prob_matrix
-from fss_sat.samplers.base import Sampler, logit
+from fss_sat.samplers.base import Sampler, bernoulli, logit
 
 
 def _torch():
@@ -187,6 +187,11 @@ class NeuralSampler(Sampler):
     def predict(self, P: np.ndarray) -> np.ndarray:
         return self.predict_proba(P) >= self.threshold
 
+    def sample(self, P: np.ndarray, n: int = 1, random_state: Any = None) -> np.ndarray:
+        """Independent Bernoulli draws from gamma's outputs (unconstrained, as `ThresholdSampler`). Bool (N, n, F)."""
+        arr, n, rng = self._check_sample(P, n, random_state)
+        return bernoulli(self.predict_proba(arr), n, rng)
+
     # ------------------------------------------------------------ persistence
     def save(self, path: str | Path) -> None:
         """`torch.save` of the state dict, the config and the feature names."""
@@ -261,11 +266,11 @@ class Pipeline:
     def sample(self, P: np.ndarray, n: int = 1, random_state: Any = None) -> np.ndarray:
         return self.second.sample(self.first.predict_proba(P), n, random_state)
 
-    def __call__(self, probs: dict[str, float | None]) -> dict[str, bool]:
-        from fss_sat.features import probs_from_dict, state_to_dict
+    def __call__(self, probs: dict[str, float | None], *, missing: str = "error") -> dict[str, bool]:
+        """The dict drop-in form, as `Sampler.__call__`."""
+        from fss_sat.samplers.base import predict_dict
 
-        row = probs_from_dict(self.task, probs)
-        return state_to_dict(self.task, self.predict(row[None, :])[0])
+        return predict_dict(self, probs, missing=missing)
 
 
 def _register() -> None:

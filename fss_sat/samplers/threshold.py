@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from fss_sat.samplers.base import Sampler, rng_of
+from fss_sat.samplers.base import Sampler, bernoulli
 
 
 class ThresholdSampler(Sampler):
@@ -20,7 +20,6 @@ class ThresholdSampler(Sampler):
         return self._check(P).copy()
 
     def sample(self, P: np.ndarray, n: int = 1, random_state: Any = None) -> np.ndarray:
-        """Independent Bernoulli draws: the unconstrained, factorised posterior. Shape (N, n, F)."""
-        arr = self._check(P)
-        rng = rng_of(random_state)
-        return rng.random((arr.shape[0], n, arr.shape[1])) < arr[:, None, :]
+        """Independent Bernoulli(p_i) draws: the unconstrained, factorised posterior. Bool (N, n, F)."""
+        arr, n, rng = self._check_sample(P, n, random_state)
+        return bernoulli(arr, n, rng)

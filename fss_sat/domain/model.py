@@ -1,0 +1,190 @@
+"""Value types of a parsed and grounded PDDL task: lifted schemas, ground actions and `Task`."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from fss_sat.errors import InputError
+from fss_sat.features import Atom, parse_atom
+
+ROOT_TYPE = "object"
+
+
+@dataclass(frozen=True, slots=True)
+class PredicateSchema:
+    """A lifted predicate: its name, typed parameters and whether any action changes it."""
+
+    name: str
+    params: tuple[tuple[str, tuple[str, ...]], ...]  # (variable, union of types)
+    fluent: bool
+
+    @property
+    def arity(self) -> int:
+        return len(self.params)
+
+
+@dataclass(frozen=True, slots=True)
+class LiftedAtom:
+    """An atom over variables (`?x`) and constants; predicate `=` is equality."""
+
+    predicate: str
+    args: tuple[str, ...]
+
+    def __str__(self) -> str:
+        return f"{self.predicate}({','.join(self.args)})"
+
+
+@dataclass(frozen=True, slots=True)
+class LiftedLiteral:
+    atom: LiftedAtom
+    positive: bool
+
+    def __str__(self) -> str:
+        return str(self.atom) if self.positive else f"not {self.atom}"
+
+
+@dataclass(frozen=True, slots=True)
+class ActionSchema:
+    """A lifted STRIPS action: conjunctive precondition, add and delete lists."""
+
+    name: str
+    params: tuple[tuple[str, tuple[str, ...]], ...]
+    precondition: tuple[LiftedLiteral, ...]
+    add: tuple[LiftedAtom, ...]
+    delete: tuple[LiftedAtom, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class GroundAction:
+    """A ground action over feature indices. Delete excludes atoms it also adds (add wins)."""
+
+    name: str
+    args: tuple[str, ...]
+    pre_pos: tuple[int, ...]
+    pre_neg: tuple[int, ...]
+    add: tuple[int, ...]
+    delete: tuple[int, ...]
+
+    def __str__(self) -> str:
+        return f"{self.name}({','.join(self.args)})"
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """A grounded planning task: features in canonical order, static atoms, actions, init.
+
+    `features[i]` names column i of every array API in fss_sat.
+    """
+
+    domain_name: str
+    problem_name: str
+    domain_path: str
+    problem_path: str
+    types: Mapping[str, str | None]
+    objects: tuple[str, ...]
+    object_types: Mapping[str, str]
+    predicates: tuple[PredicateSchema, ...]
+    schemas: tuple[ActionSchema, ...]
+    atoms: tuple[Atom, ...]
+    static_atoms: frozenset[Atom]
+    actions: tuple[GroundAction, ...]
+    init: tuple[int, ...]
+    features: tuple[str, ...] = field(init=False)
+    index: Mapping[str, int] = field(init=False)
+
+    def __post_init__(self) -> None:
+        names = tuple(str(a) for a in self.atoms)
+        object.__setattr__(self, "features", names)
+        object.__setattr__(self, "index", {n: i for i, n in enumerate(names)})
+
+    @property
+    def n_features(self) -> int:
+        return len(self.features)
+
+    @property
+    def name(self) -> str:
+        return f"{self.domain_name}/{self.problem_name}"
+
+    def predicate(self, name: str) -> PredicateSchema:
+        for p in self.predicates:
+            if p.name == name:
+                return p
+        raise InputError(f"unknown predicate '{name}' in domain '{self.domain_name}'")
+
+    def objects_of(self, types: Iterable[str]) -> tuple[str, ...]:
+        """Objects whose type is any of `types` or a subtype, in problem order."""
+        wanted = tuple(types)
+        return tuple(o for o in self.objects if any(is_subtype(self.types, self.object_types[o], t) for t in wanted))
+
+    def init_bits(self) -> np.ndarray:
+        bits = np.zeros(self.n_features, dtype=bool)
+        bits[list(self.init)] = True
+        return bits
+
+    def feature_index(self, name: str) -> int:
+        """Column of a feature name; `InputError` naming the atom when it is not a feature."""
+        key = name.replace(" ", "").lower()
+        if key in self.index:
+            return self.index[key]
+        raise InputError(f"unknown atom '{name}': not a feature of {self.name}")
+
+    def is_static_name(self, name: str) -> bool:
+        """True if `name` is a type-consistent grounding of a static predicate."""
+        try:
+            atom = parse_atom(name)
+        except InputError:
+            return False
+        for p in self.predicates:
+            if p.name == atom.predicate and not p.fluent and p.arity == len(atom.args):
+                return all(
+                    a in self.object_types and any(is_subtype(self.types, self.object_types[a], t) for t in types)
+                    for a, (_, types) in zip(atom.args, p.params)
+                )
+        return False
+
+    def bits_from_atoms(self, names: Iterable[str]) -> np.ndarray:
+        """Bit row with the named features true; unknown atoms raise `InputError`."""
+        bits = np.zeros(self.n_features, dtype=bool)
+        for n in names:
+            bits[self.feature_index(n)] = True
+        return bits
+
+    def atoms_from_bits(self, bits: Sequence[bool] | np.ndarray) -> tuple[str, ...]:
+        row = np.asarray(bits, dtype=bool)
+        if row.shape != (self.n_features,):
+            raise InputError(f"state has shape {row.shape}, expected ({self.n_features},) for {self.name}")
+        return tuple(self.features[i] for i in np.flatnonzero(row))
+
+    def applicable(self, bits: np.ndarray) -> tuple[GroundAction, ...]:
+        b = np.asarray(bits, dtype=bool)
+        return tuple(a for a in self.actions if b[list(a.pre_pos)].all() and not b[list(a.pre_neg)].any())
+
+    def apply(self, bits: np.ndarray, action: GroundAction) -> np.ndarray:
+        out = np.array(bits, dtype=bool, copy=True)
+        out[list(action.delete)] = False
+        out[list(action.add)] = True
+        return out
+
+    def action_by_name(self, name: str) -> GroundAction:
+        key = name.replace(" ", "").lower()
+        for a in self.actions:
+            if str(a) == key:
+                return a
+        raise InputError(f"unknown ground action '{name}' for {self.name}")
+
+
+def is_subtype(types: Mapping[str, str | None], t: str, ancestor: str) -> bool:
+    """True if type `t` equals `ancestor` or descends from it (every type descends from object)."""
+    if ancestor == ROOT_TYPE:
+        return True
+    seen: list[str] = []
+    cur: str | None = t
+    while cur is not None and cur not in seen:
+        if cur == ancestor:
+            return True
+        seen.append(cur)
+        cur = types.get(cur)
+    return False
