@@ -6,6 +6,7 @@ naming FILE:LINE:COL.
 
 from __future__ import annotations
 
+import re
 import threading
 import warnings
 from pathlib import Path
@@ -160,3 +161,28 @@ def test_every_pddl_error_names_line_and_column(tmp_path, text, pattern):
     with pytest.raises(PddlError, match=r"domain\.pddl" + pattern) as info:
         load_task(d, p)
     assert "\n" not in str(info.value)
+
+
+# ---------------------------------------------------------------- through the CLI
+
+
+def test_cli_bad_action_body_is_one_line_exit_2(tmp_path, capsys):
+    from fss_sat.cli import main
+
+    d, p = _write(tmp_path, BW_DOMAIN.replace("(on ?x ?y)))", "(on ?x)))"))
+    for cmd in (["features"], ["check"], ["compile", "-o", str(tmp_path / "x.wcnf")]):
+        assert main([cmd[0], str(d), str(p), *cmd[1:]]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and "Traceback" not in err
+        assert re.match(r"error: .*domain\.pddl:\d+:\d+: action 'stack': predicate 'on' takes 2 arguments, got 1$", err.strip())
+    assert not (tmp_path / "x.wcnf").exists()
+
+
+def test_cli_negative_init_warns_on_one_line_and_succeeds(tmp_path, capsys):
+    from fss_sat.cli import main
+
+    d, p = _write(tmp_path, BW_DOMAIN, BW_P03.replace("(handempty))", "(handempty)\n    (not (holding a)))"))
+    assert main(["states", str(d), str(p), "--count"]) == 0
+    out, err = capsys.readouterr()
+    assert out.strip().endswith("22")
+    assert re.fullmatch(r"warning: \S*problem\.pddl:\d+:\d+: negative literal \(not \(holding a\)\) in :init is dropped \(closed world: unlisted atoms are false\)\n", err)
