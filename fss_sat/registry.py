@@ -7,6 +7,7 @@ fitted sampler. Other modules add entries with `register_sampler`.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -58,13 +59,19 @@ def make_sampler(name: str, task: Task, spec: SamplerSpec | None = None, train: 
 
 
 _loaded = False
+_LOAD_LOCK = threading.Lock()
 
 
 def _load_builtin() -> None:
+    """Register the built-in samplers once; the lock keeps a second thread from seeing half a registry."""
     global _loaded
-    if _loaded:
-        return
-    _loaded = True
+    with _LOAD_LOCK:
+        if not _loaded:
+            _register_builtin()
+            _loaded = True
+
+
+def _register_builtin() -> None:
     from fss_sat.samplers import CompiledSampler, ExactSampler, GreedyCoocSampler, MaxSatSampler, ThresholdSampler
 
     register_sampler("threshold", lambda t, s, d: ThresholdSampler(t, threshold=s.threshold))

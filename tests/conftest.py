@@ -60,3 +60,4 @@ def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
 @pytest.fixture
 def tmp(tmp_path: Path) -> Path:
     return tmp_path
+

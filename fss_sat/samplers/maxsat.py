@@ -20,8 +20,10 @@ flagged in `result_.timed_out`.
 
 from __future__ import annotations
 
+import atexit
 import threading
 import time
+import weakref
 from dataclasses import dataclass
 from typing import Any
 
@@ -50,11 +52,22 @@ class MaxSatResult:
         return int(self.timed_out.sum())
 
 
+_LIVE_SOLVERS: weakref.WeakSet = weakref.WeakSet()
+
+
+@atexit.register
+def _delete_live_solvers() -> None:
+    """Free persistent solvers before interpreter teardown, where pysat's `__del__` fails noisily."""
+    for s in list(_LIVE_SOLVERS):
+        s.delete()
+
+
 class _Feasibility:
     """A persistent SAT solver over the hard clauses, to test assignments and repair timeouts."""
 
     def __init__(self, clauses: list[list[int]]) -> None:
         self._s = Solver(name="m22", bootstrap_with=clauses)
+        _LIVE_SOLVERS.add(self._s)
 
     def add(self, clause: list[int]) -> None:
         self._s.add_clause(clause)
