@@ -57,7 +57,7 @@ _LAZY: dict[str, str] = {
     "NeuralSampler": "fss_sat.samplers.neural",
     "NeuralConfig": "fss_sat.samplers.neural",
     "Pipeline": "fss_sat.samplers.neural",
-    "TorchCircuit": "fss_sat.compiled_torch",
+    "TorchCircuit": "fss_sat.compiled.torch_passes",
 }
 
 __all__ = sorted(_LAZY)
@@ -65,7 +65,7 @@ __all__ = sorted(_LAZY)
 if TYPE_CHECKING:  # static analysers and IDEs see the names; nothing is imported at run time
     from fss_sat.adapters import ConstrainedEstimator
     from fss_sat.compiled import Circuit, CompileConfig, CompiledCircuit, compile_circuit
-    from fss_sat.compiled_torch import TorchCircuit
+    from fss_sat.compiled.torch_passes import TorchCircuit
     from fss_sat.constraints.base import Constraint, ConstraintConfig
     from fss_sat.constraints.derive import compile_task, derive_constraints
     from fss_sat.debug import CheckReport, Explanation, check, explain

@@ -180,19 +180,21 @@ class Demo:
 def _scene(
     key: str, title: str, note: str, domain: str, problem: str, frame: Mapping[str, float], backend: str
 ) -> Scene:
-    import fss_sat
-    from fss_sat.debug import violated_rows, violations
+    from fss_sat.debug import explain, violated_rows, violations
+    from fss_sat.domain import load_task
+    from fss_sat.samplers import GreedyCoocSampler, MaxSatSampler, ThresholdSampler
+    from fss_sat.statespace import StateSpace
     from fss_sat.samplers.base import log_likelihood, log_odds
 
-    task = fss_sat.load_task(domain, problem)
-    space = fss_sat.StateSpace.build(task)
+    task = load_task(domain, problem)
+    space = StateSpace.build(task)
     P = np.array([[frame[f] for f in task.features]], dtype=float)
 
-    greedy = fss_sat.GreedyCoocSampler(task, threshold=THRESHOLD).fit(space.bit_matrix())
-    maxsat = fss_sat.MaxSatSampler(task, threshold=THRESHOLD, backend=backend).fit()
+    greedy = GreedyCoocSampler(task, threshold=THRESHOLD).fit(space.bit_matrix())
+    maxsat = MaxSatSampler(task, threshold=THRESHOLD, backend=backend).fit()
     cons = maxsat.constraints_  # every sound rule; the same set judges all three states
     states = {
-        "threshold": fss_sat.ThresholdSampler(task, threshold=THRESHOLD).predict(P)[0],
+        "threshold": ThresholdSampler(task, threshold=THRESHOLD).predict(P)[0],
         "greedy": greedy.predict(P)[0],
         "maxsat": maxsat.predict(P)[0],
     }
@@ -207,7 +209,7 @@ def _scene(
             RuleCount(r, int(((rule_of == r) & ~broken).sum()), int((rule_of == r).sum())) for r in rules
         )
         reachable = space.contains(bits)
-        ex = None if reachable else fss_sat.explain(task, bits, constraints=cons)
+        ex = None if reachable else explain(task, bits, constraints=cons)
         rows.append(
             StateRow(
                 method=method,

@@ -81,13 +81,48 @@ def _register_builtin() -> None:
         lambda t, s, d: MaxSatSampler(t, backend=s.backend, rules=s.rules, threshold=s.threshold, timeout=s.timeout).fit(d.states),
     )
     register_sampler("exact", lambda t, s, d: ExactSampler(t, threshold=s.threshold).fit())
-    register_sampler("compiled", lambda t, s, d: CompiledSampler(t, threshold=s.threshold, rules=s.rules).fit())
-    for module in _PLUGINS:
-        try:
-            __import__(module)
-        except ImportError:  # optional extras (torch) not installed
-            pass
+    register_sampler(
+        "compiled",  # past its budget, MaxSAT with the defaults it has always had (CP-SAT, 10 s)
+        lambda t, s, d: CompiledSampler(
+            t, threshold=s.threshold, rules=s.rules, fallback=lambda: MaxSatSampler(t, rules=s.rules, threshold=s.threshold)
+        ).fit(),
+    )
+    try:
+        _register_neural()
+    except ImportError:  # the optional torch extra is not installed
+        pass
 
 
-#: modules that call `register_sampler` on import (optional features)
-_PLUGINS: list[str] = ["fss_sat.samplers.neural"]
+def _register_neural() -> None:
+    """Registry entries: nn, nn+greedy, nn+maxsat, nn+exact, and constraint-trained variants."""
+    from fss_sat.samplers.neural import NeuralSampler, Pipeline
+    from fss_sat.samplers.exact import ExactSampler
+    from fss_sat.samplers.greedy import GreedyCoocSampler
+    from fss_sat.samplers.maxsat import MaxSatSampler
+
+    def need(d):
+        if d.states is None or d.probs is None:
+            raise InputError("neural samplers need training data: --train STATES.csv --train-probs P.csv")
+        return d.probs, d.states
+
+    def nn(t, s, loss):
+        return NeuralSampler(t, threshold=s.threshold, seed=s.seed, loss=loss)
+
+    for suffix, loss in (("", "bce"), ("-constrained", "constrained")):
+        name = f"nn{suffix}"
+        register_sampler(name, lambda t, s, d, loss=loss: nn(t, s, loss).fit(*need(d)))
+        register_sampler(
+            f"{name}+greedy",
+            lambda t, s, d, loss=loss: Pipeline(nn(t, s, loss), GreedyCoocSampler(t, threshold=s.threshold)).fit(*need(d)),
+        )
+        register_sampler(
+            f"{name}+maxsat",
+            lambda t, s, d, loss=loss: Pipeline(
+                nn(t, s, loss), MaxSatSampler(t, backend=s.backend, rules=s.rules, threshold=s.threshold, timeout=s.timeout)
+            ).fit(*need(d)),
+        )
+        register_sampler(
+            f"{name}+exact",
+            lambda t, s, d, loss=loss: Pipeline(nn(t, s, loss), ExactSampler(t, threshold=s.threshold)).fit(*need(d)),
+        )
+

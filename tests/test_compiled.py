@@ -159,7 +159,7 @@ def _devices():
 @pytest.mark.parametrize("device", _devices())
 @pytest.mark.parametrize("domain,problem", [("blocksworld", "p04"), ("tables", "p02"), ("containers", "p04")])
 def test_torch_passes_equal_numpy_and_gradients_are_marginals(domain, problem, device):
-    from fss_sat.compiled_torch import TorchCircuit
+    from fss_sat.compiled import TorchCircuit
 
     c = circuits(domain, problem)[0]
     cc, tc = CompiledCircuit(c), TorchCircuit(c, device=device)
@@ -181,7 +181,7 @@ def test_torch_passes_equal_numpy_and_gradients_are_marginals(domain, problem, d
 
 
 def test_torch_training_step_raises_the_constrained_likelihood():
-    from fss_sat.compiled_torch import TorchCircuit
+    from fss_sat.compiled import TorchCircuit
 
     c = circuits("blocksworld", "p04")[0]
     tc = TorchCircuit(c)

@@ -2,12 +2,19 @@
 
 Names load on first use (PEP 562): `fss_sat.samplers.base` does not pull in the MaxSAT
 solver (pysat) or torch until a sampler that needs one is asked for.
+
+This package also wires `CompiledSampler`'s default fallback (`fallback=True`): a
+`MaxSatSampler` built on first need (`fss_sat.samplers.fallback`). Python runs this file before
+any module of the package, so the default holds however `CompiledSampler` is imported, and
+`samplers.compiled` never imports `samplers.maxsat`.
 """
 
 from __future__ import annotations
 
 import importlib
 from typing import TYPE_CHECKING, Any
+
+from fss_sat.samplers import fallback as _fallback
 
 _LAZY: dict[str, str] = {
     "CompiledSampler": "fss_sat.samplers.compiled",
@@ -32,6 +39,20 @@ if TYPE_CHECKING:
     from fss_sat.samplers.greedy import GreedyCoocSampler
     from fss_sat.samplers.maxsat import MaxSatResult, MaxSatSampler
     from fss_sat.samplers.threshold import ThresholdSampler
+
+
+def _maxsat_fallback(sampler: Any) -> Any:
+    """`CompiledSampler`'s default fallback: MaxSAT with its backend, rules, threshold, timeout
+    and state cap (unfitted; the compiled sampler fits it)."""
+    from fss_sat.samplers.maxsat import MaxSatSampler
+
+    return MaxSatSampler(
+        sampler.task, backend=sampler.backend, rules=sampler.rules, threshold=sampler.threshold,
+        timeout=sampler.timeout, max_states=sampler.max_states,
+    )
+
+
+_fallback.set_default(_maxsat_fallback)
 
 
 def __getattr__(name: str) -> Any:

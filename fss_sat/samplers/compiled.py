@@ -6,7 +6,9 @@ and `sample` exact posterior draws, each a few vectorised passes over the diagra
 batch of frames. Scores are `w = logit(p) - logit(t)` as in the MaxSAT and exact samplers.
 
 When compilation passes its budget (`CompileConfig.max_nodes` / `max_seconds`) the sampler
-warns and falls back to `MaxSatSampler` (`fallback_` holds it; `circuit_` is None).
+warns and falls back to the sampler `fallback` gives (`fallback_` holds it; `circuit_` is None).
+The fallback is passed in, never imported here: by default (`fallback=True`) it is a
+`MaxSatSampler`, installed by `fss_sat.samplers` (see `fss_sat.samplers.fallback`).
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ from typing import Any
 import numpy as np
 
 from fss_sat.compiled import Circuit, CompileConfig, CompiledCircuit, compile_circuit
-from fss_sat.errors import SolverError
+from fss_sat.errors import InputError, SolverError
+from fss_sat.samplers import fallback as _fallback
 from fss_sat.samplers.base import Sampler, log_odds
 
 
@@ -27,8 +30,11 @@ class CompiledSampler(Sampler):
     Parameters (keyword-only): `route` (`auto`/`cnf`: from the derived constraints, any size;
     `states`: from the BFS bit matrix), `rules` (constraint rules, default all sound ones),
     `config` (`CompileConfig`: budgets and variable order), `max_states` (BFS cap for the
-    `states` route and the co-occurrence rule), `fallback` (use MaxSAT past the budget instead
-    of raising), and `backend` / `timeout` for that fallback.
+    `states` route and the co-occurrence rule), `fallback` (what to use past the budget: `True`
+    for the default `MaxSatSampler`, a sampler instance or a zero-argument factory returning
+    one, or `False` / `None` to raise `SolverError`), and `backend` / `timeout` for the default
+    MaxSAT fallback. An unfitted fallback is fitted with `fit(states)` (with `constraints=` when
+    `fit` was given constraints, as `MaxSatSampler.fit` takes them).
     """
 
     def __init__(
@@ -40,7 +46,7 @@ class CompiledSampler(Sampler):
         rules: Any = None,
         config: CompileConfig | None = None,
         max_states: int = 200_000,
-        fallback: bool = True,
+        fallback: Any = True,
         backend: str = "cpsat",
         timeout: float | None = 10.0,
     ) -> None:
@@ -61,29 +67,42 @@ class CompiledSampler(Sampler):
         `space` reuses a `StateSpace` for the `states` route; `progress(done, total)` follows
         the compilation level by level (`fss_sat.compiled.Progress`)."""
         self._validate_params()
+        if not (isinstance(self.fallback, bool) or self.fallback is None or callable(self.fallback)):
+            raise InputError(
+                "CompiledSampler: fallback must be True, False, None, a sampler or a zero-argument factory, "
+                f"got {self.fallback!r}"
+            )
         try:
             circuit = compile_circuit(
                 self.task, route=self.route, rules=self.rules, cooc_states=states, constraints=constraints,
                 config=self.config, space=space, max_states=self.max_states, progress=progress,
             )
         except SolverError as err:
-            if not self.fallback:
+            fb = self._make_fallback()
+            if fb is None:
                 raise
-            from fss_sat.samplers.maxsat import MaxSatSampler
-
-            warnings.warn(f"{err}; CompiledSampler falls back to MaxSAT ({self.backend})", RuntimeWarning, stacklevel=2)
+            warnings.warn(f"{err}; CompiledSampler falls back to {_describe(fb)}", RuntimeWarning, stacklevel=2)
+            if not getattr(fb, "fitted_", False):
+                fb = fb.fit(states) if constraints is None else fb.fit(states, constraints=constraints)
             self.circuit_: Circuit | None = None
             self.compiled_: CompiledCircuit | None = None
-            self.fallback_: Any = MaxSatSampler(
-                self.task, backend=self.backend, rules=self.rules, threshold=self.threshold,
-                timeout=self.timeout, max_states=self.max_states,
-            ).fit(states, constraints=constraints)
+            self.fallback_: Any = fb
         else:
             self.circuit_ = circuit
             self.compiled_ = CompiledCircuit(circuit)
             self.fallback_ = None
         self.fitted_ = True
         return self
+
+    def _make_fallback(self) -> Any:
+        """The sampler to fall back to (unfitted unless one was passed in fitted), or None."""
+        fb = self.fallback
+        if fb is None or fb is False:
+            return None
+        if fb is True:
+            return _fallback.default_for(self)
+        is_sampler = hasattr(fb, "predict") and not isinstance(fb, type)
+        return fb if is_sampler else fb()  # a sampler instance, or a factory of one
 
     def _fallback(self):
         fb = self.fallback_
@@ -107,7 +126,7 @@ class CompiledSampler(Sampler):
         if self.fallback_ is not None:
             fb = self._fallback()
             out = fb.predict_proba(arr)
-            self.marginals_exact_ = fb.marginals_exact_
+            self.marginals_exact_ = getattr(fb, "marginals_exact_", False)
             return out
         self.marginals_exact_ = True
         return self.compiled_.marginals(log_odds(arr, self.threshold))
@@ -118,7 +137,7 @@ class CompiledSampler(Sampler):
         if self.fallback_ is not None:
             fb = self._fallback()
             out = fb.sample(arr, n, rng)
-            self.samples_exact_ = fb.samples_exact_
+            self.samples_exact_ = getattr(fb, "samples_exact_", False)
             return out
         self.samples_exact_ = True
         return self.compiled_.sample(log_odds(arr, self.threshold), n, rng)
@@ -127,5 +146,16 @@ class CompiledSampler(Sampler):
         """`log sum_{valid x} exp(x . w)` per frame (compiled only)."""
         arr = self._check(P)
         if self.fallback_ is not None:
-            raise SolverError(f"{self.task.name}: no compiled circuit (fell back to MaxSAT), so no log partition")
+            raise SolverError(
+                f"{self.task.name}: no compiled circuit (fell back to {_describe(self.fallback_, backend=False)}), "
+                "so no log partition"
+            )
         return self.compiled_.log_partition(log_odds(arr, self.threshold))
+
+
+def _describe(sampler: Any, *, backend: bool = True) -> str:
+    """`MaxSAT (cpsat)` for a `MaxSatSampler`, else the class name (for warnings and errors)."""
+    name = type(sampler).__name__
+    name = "MaxSAT" if name == "MaxSatSampler" else name
+    which = getattr(sampler, "backend", None) if backend else None
+    return name if which is None else f"{name} ({which})"

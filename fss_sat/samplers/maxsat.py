@@ -266,11 +266,18 @@ class MaxSatSampler(Sampler):
         clauses = [list(c) for c in base.clauses]
         self._solver_encoding = base
         self._feas = _Feasibility(clauses)
-        if self.backend == "compiled":
+        if self.backend == "compiled":  # the one import between the two: the fallback is passed in
             from fss_sat.samplers.compiled import CompiledSampler
 
+            def cpsat() -> MaxSatSampler:
+                return MaxSatSampler(
+                    self.task, backend="cpsat", rules=self.rules, threshold=self.threshold,
+                    timeout=self.timeout, max_states=self.max_states,
+                )
+
             self._backend = CompiledSampler(
-                self.task, threshold=self.threshold, rules=self.rules, max_states=self.max_states, timeout=self.timeout
+                self.task, threshold=self.threshold, rules=self.rules, max_states=self.max_states, timeout=self.timeout,
+                fallback=cpsat,
             ).fit(states, constraints=cons)
         elif self.backend == "rc2":
             self._backend = _RC2Backend(clauses, base.n_vars, self.task.n_features)

@@ -7,7 +7,8 @@ the log-odds `W` is the matrix of exact constrained marginals, and a training lo
 the constrained log-likelihood of ground-truth states through the circuit on tasks far too
 large to enumerate. `map` and `sample` run without gradients.
 
-Import cost: torch is imported with this module only (`fss_sat.compiled` does not need it).
+Import cost: torch is imported with this module only; `fss_sat.compiled` does not need it and
+loads this module on the first access to `fss_sat.compiled.TorchCircuit`.
 Deterministic on CPU; on CUDA the backward of `index_select` accumulates with atomics, so
 gradients may differ in the last bits between runs.
 """
@@ -19,7 +20,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from fss_sat.compiled import Circuit, _levels
+from fss_sat.compiled.circuit import Circuit, _levels
 from fss_sat.errors import InputError
 
 

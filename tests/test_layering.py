@@ -1,0 +1,182 @@
+"""The package's imports follow the layering of ../shared/DESIGN.md and form no circle.
+
+`domain → statespace → constraints → encode → solve / compiled → samplers → temporal →
+evaluation / debug → cli`, with `errors` and `features` below everything. Every `import` in
+every module counts, function-level ones included (a lazy import is still a dependency);
+only `if TYPE_CHECKING:` blocks are left out. The walk uses `ast`, so nothing is imported.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "fss_sat"
+
+# rank of each room: a module may import only rooms of a lower or equal rank (equal = same
+# room, or two rooms at the same level that must not import each other, see SIBLINGS)
+RANKS: dict[str, int] = {
+    "errors": 0,
+    "features": 1,
+    "shipped": 2,
+    "domain": 3,
+    "problems": 3,
+    "statespace": 4,
+    "io": 5,
+    "constraints": 6,
+    "encode": 7,
+    "models": 8,
+    "solve": 9,
+    "compiled": 9,
+    "samplers": 11,
+    "registry": 12,
+    "adapters": 12,
+    "planning": 12,
+    "temporal": 13,
+    "trajectories": 14,
+    "estimators": 14,
+    "metrics": 14,
+    "batch": 15,
+    "evaluation": 15,
+    "debug": 15,
+    "demo": 16,
+    "cli": 17,
+    "__main__": 18,
+    "__init__": 18,  # the public facade re-exports everything (lazily)
+}
+SIBLINGS = [("solve", "compiled"), ("debug", "evaluation"), ("debug", "batch")]
+
+# Upward imports that exist today, each with the move that removes it (issue 13). The test
+# fails on any import not listed here, and on a listed one that has gone (so the list shrinks).
+KNOWN_UPWARD = {
+    # the acyclicity proof and `compile_task` encode constraints: they move to encode/solve
+    ("fss_sat.constraints.cycles", "fss_sat.encode"),
+    ("fss_sat.constraints.derive", "fss_sat.encode"),
+    # ActionTables is shared with the random walks: it moves into temporal/ (the model)
+    ("fss_sat.temporal", "fss_sat.trajectories"),
+}
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        rel = path.relative_to(PACKAGE.parent).with_suffix("")
+        parts = list(rel.parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = path
+    return out
+
+
+def _is_type_checking(node: ast.If) -> bool:
+    test = node.test
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+    )
+
+
+def _imports(module: str, path: Path) -> list[tuple[str, int]]:
+    """(imported fss_sat module, line) for every import outside `if TYPE_CHECKING:`."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    skip: set[int] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and _is_type_checking(node):
+            skip.update(id(n) for stmt in node.body for n in ast.walk(stmt))
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    out = []
+    for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
+        if isinstance(node, ast.Import):
+            out += [(a.name, node.lineno) for a in node.names if a.name.split(".")[0] == "fss_sat"]
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[: len(package.split(".")) - node.level + 1]
+                name = ".".join(base + ([node.module] if node.module else []))
+            else:
+                name = node.module or ""
+            if name.split(".")[0] == "fss_sat":  # `from pkg import submodule` names the submodule only
+                subs = [f"{name}.{a.name}" for a in node.names if f"{name}.{a.name}" in MODULES]
+                out += [(s, node.lineno) for s in subs]
+                if len(subs) < len(node.names):
+                    out.append((name, node.lineno))
+    return out
+
+
+MODULES = _modules()
+
+
+def _room(module: str) -> str:
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "__init__"
+
+
+def _resolve(name: str) -> str | None:
+    """The package module an import names (`fss_sat.domain.Task` → `fss_sat.domain`)."""
+    while name and name not in MODULES:
+        name = name.rpartition(".")[0]
+    return name or None
+
+
+def _graph() -> dict[str, list[tuple[str, int]]]:
+    graph: dict[str, list[tuple[str, int]]] = {}
+    for module, path in MODULES.items():
+        edges = []
+        for name, line in _imports(module, path):
+            target = _resolve(name)
+            if target and target != module:
+                edges.append((target, line))
+        graph[module] = edges
+    return graph
+
+
+def test_every_room_has_a_rank():
+    rooms = sorted({_room(m) for m in MODULES})
+    assert [r for r in rooms if r not in RANKS] == []
+
+
+def test_no_import_goes_up_the_layering():
+    wrong, known = [], set()
+    for module, edges in _graph().items():
+        src = _room(module)
+        for target, line in edges:
+            dst = _room(target)
+            if src == dst or dst == "__init__" and src == "__main__":
+                continue
+            if dst == "__init__" or RANKS[dst] > RANKS[src] or (src, dst) in SIBLINGS or (dst, src) in SIBLINGS:
+                if (module, target) in KNOWN_UPWARD:
+                    known.add((module, target))
+                else:
+                    wrong.append(f"{MODULES[module].relative_to(PACKAGE.parent)}:{line}: {module} imports {target}")
+    assert wrong == []
+    assert sorted(KNOWN_UPWARD - known) == []  # a listed import was removed: drop it from the list
+
+
+def test_no_import_circle():
+    graph = {m: sorted({t for t, _ in edges}) for m, edges in _graph().items()}
+    state: dict[str, int] = {}
+    cycles: list[list[str]] = []
+
+    def visit(node: str, stack: list[str]) -> None:
+        state[node] = 1
+        stack.append(node)
+        for nxt in graph.get(node, []):
+            if state.get(nxt) == 1:
+                cycles.append(stack[stack.index(nxt):] + [nxt])
+            elif nxt not in state:
+                visit(nxt, stack)
+        stack.pop()
+        state[node] = 2
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [])
+    assert cycles == []
+
+
+def test_the_walker_sees_known_edges():
+    """The oracle itself: a few imports that must be found, so the tests above cannot pass empty."""
+    graph = _graph()
+    assert ("fss_sat.domain.load" in {t for t, _ in graph["fss_sat.domain"]})
+    assert "fss_sat.domain" in {t for t, _ in graph["fss_sat.statespace"]}
+    assert "fss_sat.errors" in {t for t, _ in graph["fss_sat.features"]}
