@@ -1,7 +1,7 @@
 """Speed-up of chunked batch runs: serial vs joblib (loky processes) vs a local Dask cluster.
 
 MaxSAT (CP-SAT) over noisy frames of a blocksworld random walk, chunks of about 100 frames,
-each worker building the encoding and solver once (`fss_sat.batch`). Wall times include
+each worker building the encoding and solver once (`fss_sat.evaluation.batch`). Wall times include
 starting the workers and building the sampler in each; a second, warm run reuses them.
 States must be identical to the serial run. On a shared 2-core machine the speed-up is
 bounded by 2 and by whatever else runs.
@@ -17,12 +17,12 @@ import time
 
 import numpy as np
 
-from fss_sat.batch import SamplerJob, run_batch
-from fss_sat.estimators import preset
-from fss_sat.metrics import COMPLETE_RULES
+from fss_sat.evaluation.batch import SamplerJob, run_batch
+from fss_sat.evaluation.estimators import preset
+from fss_sat.evaluation.metrics import COMPLETE_RULES
+from fss_sat.evaluation.registry import SamplerSpec
+from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.problems import generated_task
-from fss_sat.registry import SamplerSpec
-from fss_sat.trajectories import random_walk
 
 
 def _spin(n: int) -> int:

@@ -28,11 +28,11 @@ from bench_samplers import noisy_frames  # noqa: E402
 
 from fss_sat.compiled import CompileConfig, CompiledCircuit, compile_circuit  # noqa: E402
 from fss_sat.errors import StateSpaceError  # noqa: E402
+from fss_sat.evaluation.trajectories import random_walk  # noqa: E402
 from fss_sat.problems import generated_task  # noqa: E402
 from fss_sat.samplers import GreedyCoocSampler, MaxSatSampler, log_likelihood  # noqa: E402
 from fss_sat.samplers.compiled import CompiledSampler  # noqa: E402
 from fss_sat.statespace import StateSpace  # noqa: E402
-from fss_sat.trajectories import random_walk  # noqa: E402
 
 SETUPS = [
     ("tables", (5, 4)), ("tables", (8, 6)), ("tables", (12, 8)),

@@ -18,13 +18,13 @@ import time
 
 import numpy as np
 
-from fss_sat import metrics as M
 from fss_sat.errors import StateSpaceError
-from fss_sat.estimators import preset
+from fss_sat.evaluation import metrics as M
+from fss_sat.evaluation.estimators import preset
+from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.problems import generated_task
 from fss_sat.samplers import ExactSampler, GreedyCoocSampler, MaxSatSampler, ThresholdSampler, log_likelihood
 from fss_sat.statespace import StateSpace
-from fss_sat.trajectories import random_walk
 
 
 def main() -> None:

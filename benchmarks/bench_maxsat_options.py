@@ -17,9 +17,9 @@ import time
 import numpy as np
 
 from bench_samplers import noisy_frames
+from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.problems import generated_task
 from fss_sat.samplers import MaxSatSampler, log_likelihood
-from fss_sat.trajectories import random_walk
 
 RULES = "static,invariants,cycles"
 

@@ -12,9 +12,9 @@ from __future__ import annotations
 import argparse
 from dataclasses import replace
 
-from fss_sat.cli.cmd_bench import BenchConfig, default_domains_dir, resolve_problems, run_bench
 from fss_sat.domain import load_task
-from fss_sat.estimators import GroupConfusion, LogitNoise, preset
+from fss_sat.evaluation.bench import BenchConfig, default_domains_dir, resolve_problems, run_bench
+from fss_sat.evaluation.estimators import GroupConfusion, LogitNoise, preset
 
 SAMPLERS = ("threshold", "greedy", "maxsat", "exact")
 SIGMAS = (0.5, 1.0, 1.5, 2.0, 2.5, 3.0)

@@ -16,7 +16,8 @@ import argparse
 
 import numpy as np
 
-from fss_sat.cli.cmd_bench import BenchConfig, default_domains_dir, markdown_table, resolve_problems, run_bench
+from fss_sat.evaluation.bench import BenchConfig, default_domains_dir, resolve_problems, run_bench
+from fss_sat.evaluation.report import markdown_table
 
 #: the seed paper's reported relative change of micro-average AUC for "cooc" vs the raw VLM (%)
 PAPER_AUC_CHANGE = {

@@ -15,9 +15,9 @@ import time
 import numpy as np
 
 from fss_sat.errors import StateSpaceError
+from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.problems import generated_task
 from fss_sat.samplers import ExactSampler, GreedyCoocSampler, MaxSatSampler, log_likelihood
-from fss_sat.trajectories import random_walk
 
 SETUPS = [
     ("tables", (5, 4)), ("tables", (8, 6)),

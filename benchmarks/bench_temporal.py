@@ -35,11 +35,11 @@ from sklearn.metrics import average_precision_score
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_samplers import noisy_frames  # noqa: E402
 
+from fss_sat.evaluation.trajectories import random_walk  # noqa: E402
 from fss_sat.problems import generated_task  # noqa: E402
 from fss_sat.samplers import ExactSampler, MaxSatSampler  # noqa: E402
 from fss_sat.statespace import StateSpace  # noqa: E402
 from fss_sat.temporal import TemporalSampler, TransitionModel  # noqa: E402
-from fss_sat.trajectories import random_walk  # noqa: E402
 
 SETUPS = [("tables", (5, 4)), ("blocksworld", (5,))]
 QUICK_SETUPS = [("tables", (4, 3)), ("blocksworld", (4,))]

@@ -13,10 +13,8 @@
    highly probable. Every pair of those atoms co-occurs in some reachable state, so a sampler
    that only compares pairs cannot see the cycle; MaxSAT, with the `acyclic(on)` rule, can.
 
-Only the input probabilities below are embedded. States, violations (with their lifted
-provenance, from `fss_sat.debug`), cancel pairs, BFS reachability, rule counts and scores are
-all computed when `run_demo()` is called; the result is a tree of frozen dataclasses, printed by
-`render` (rich) or `Demo.to_json`. Everything is deterministic.
+Only the input probabilities are embedded; everything else is computed by `run_demo()` into
+frozen dataclasses, printed by `render` (rich) or `Demo.to_json`, deterministically.
 """
 
 from __future__ import annotations
@@ -224,12 +222,7 @@ def _scene(
             )
         )
     return Scene(
-        key=key,
-        title=title,
-        note=note,
-        domain=domain,
-        problem=problem,
-        threshold=THRESHOLD,
+        key=key, title=title, note=note, domain=domain, problem=problem, threshold=THRESHOLD,
         probabilities=tuple((f, float(frame[f])) for f in task.features),
         n_reachable=len(space),
         n_constraints=len(cons),
@@ -239,11 +232,8 @@ def _scene(
 
 
 def run_demo(backend: str = "rc2") -> Demo:
-    """Both demo scenes, computed now. `backend`: the MaxSAT backend (`rc2` or `cpsat`; both exact).
-
-    RC2 is the default here only because it starts faster (OR-Tools takes about 1.5 s to
-    import); `MaxSatSampler(task, threshold=0.2)` with CP-SAT returns the same states.
-    """
+    """Both demo scenes, computed now, with the MaxSAT `backend` (`rc2`, the default because it
+    starts faster than OR-Tools, or `cpsat`: both exact, the same states)."""
     tables = _scene(
         "tables",
         "Figure 1 of the seed paper: tables p01",

@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from conftest import problem_paths, task
-from fss_sat.batch import SamplerJob, chunks, clear_cache, run_batch, run_chunk, worker_sampler
 from fss_sat.errors import InputError
-from fss_sat.estimators import estimate
-from fss_sat.metrics import COMPLETE_RULES
-from fss_sat.registry import SamplerSpec
-from fss_sat.trajectories import random_walk
+from fss_sat.evaluation.batch import SamplerJob, chunks, clear_cache, run_batch, run_chunk, worker_sampler
+from fss_sat.evaluation.estimators import estimate
+from fss_sat.evaluation.metrics import COMPLETE_RULES
+from fss_sat.evaluation.registry import SamplerSpec
+from fss_sat.evaluation.trajectories import random_walk
 
 THRESHOLDS = (0.2, 0.5, 0.8)
 
@@ -86,9 +86,9 @@ def test_joblib_threads_match_serial():
 
 
 def test_bad_input(monkeypatch):
-    import fss_sat.batch
+    import fss_sat.evaluation.batch
 
-    monkeypatch.setattr(fss_sat.batch, "CONNECT_TIMEOUT", 0.5)
+    monkeypatch.setattr(fss_sat.evaluation.batch, "CONNECT_TIMEOUT", 0.5)
     t, P, train = _setup(5)
     with pytest.raises(InputError, match="non-empty 2-D"):
         run_batch(_job("threshold", train), P[:0])

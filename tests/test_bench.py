@@ -8,8 +8,8 @@ import json
 import pytest
 
 from conftest import DOMAINS, run_cli
-from fss_sat.cli.cmd_bench import ROW_KEYS, BenchConfig, resolve_problems, run_bench
 from fss_sat.errors import InputError
+from fss_sat.evaluation.bench import ROW_KEYS, BenchConfig, resolve_problems, run_bench
 
 KEYS = (
     "domain", "problem", "estimator", "sampler", "micro_pr_auc", "micro_roc_auc", "validity",

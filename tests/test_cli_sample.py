@@ -110,8 +110,8 @@ def test_missing_probs_file_and_bad_sampler(tmp_path):
 
 @pytest.mark.parametrize("sampler", ["nn", "nn+greedy", "nn+maxsat", "nn+exact"])
 def test_neural_samplers_from_the_cli(tmp_path, sampler):
+    from fss_sat.evaluation.trajectories import random_walk
     from fss_sat.io import write_states
-    from fss_sat.trajectories import random_walk
 
     t = task("tables", "p01")
     rng = np.random.default_rng(0)

@@ -77,7 +77,7 @@ def test_single_flip_on_large_problems_is_explained_against_the_constraints(doma
     """Too large for BFS: a random-walk state (reachable by construction) with one flip that
     breaks a constraint; one flip must repair it to a constraint-satisfying state."""
     from fss_sat.constraints.derive import compile_task
-    from fss_sat.trajectories import random_walk
+    from fss_sat.evaluation.trajectories import random_walk
 
     t = task(domain, problem)
     enc = compile_task(t, rules="static,invariants,cycles")

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from conftest import space, task
-from fss_sat import metrics as M
 from fss_sat.errors import InputError
-from fss_sat.estimators import (
+from fss_sat.evaluation import metrics as M
+from fss_sat.evaluation.estimators import (
     EstimatorContext,
     FeatureBias,
     GraspAmbiguity,
@@ -22,8 +22,8 @@ from fss_sat.estimators import (
     load_probabilities,
     preset,
 )
+from fss_sat.evaluation.trajectories import Trajectory, load_trajectory, random_walk, save_trajectory
 from fss_sat.io import write_probabilities
-from fss_sat.trajectories import Trajectory, load_trajectory, random_walk, save_trajectory
 
 
 def _sig(z):

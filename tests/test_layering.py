@@ -29,14 +29,9 @@ RANKS: dict[str, int] = {
     "solve": 9,
     "compiled": 9,
     "samplers": 11,
-    "registry": 12,
     "adapters": 12,
     "planning": 12,
     "temporal": 13,
-    "trajectories": 14,
-    "estimators": 14,
-    "metrics": 14,
-    "batch": 15,
     "evaluation": 15,
     "debug": 15,
     "demo": 16,
@@ -44,7 +39,7 @@ RANKS: dict[str, int] = {
     "__main__": 18,
     "__init__": 18,  # the public facade re-exports everything (lazily)
 }
-SIBLINGS = [("solve", "compiled"), ("debug", "evaluation"), ("debug", "batch")]
+SIBLINGS = [("solve", "compiled"), ("debug", "evaluation")]
 
 # Upward imports that exist today, each with the move that removes it (issue 13). The test
 # fails on any import not listed here, and on a listed one that has gone (so the list shrinks).
@@ -52,8 +47,6 @@ KNOWN_UPWARD = {
     # the acyclicity proof and `compile_task` encode constraints: they move to encode/solve
     ("fss_sat.constraints.cycles", "fss_sat.encode"),
     ("fss_sat.constraints.derive", "fss_sat.encode"),
-    # ActionTables is shared with the random walks: it moves into temporal/ (the model)
-    ("fss_sat.temporal", "fss_sat.trajectories"),
 }
 
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from conftest import space, task
-from fss_sat import metrics as M
 from fss_sat.errors import InputError
+from fss_sat.evaluation import metrics as M
 from fss_sat.samplers import ExactSampler, ThresholdSampler, log_likelihood
 
 Y2 = np.array([[1, 0], [0, 1]], dtype=bool)

@@ -11,9 +11,9 @@ from sklearn.metrics import average_precision_score
 
 from conftest import space, task
 from fss_sat import InputError
+from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.samplers import GreedyCoocSampler, MaxSatSampler, NotFittedError
 from fss_sat.samplers.neural import ConstrainedLogLikelihood, NeuralSampler, Pipeline
-from fss_sat.trajectories import random_walk
 
 BIAS_SEED = 99
 

@@ -56,7 +56,7 @@ def test_check_reports_its_stages(capsys):
 
 
 def test_run_many_reports_frames(capsys):
-    from fss_sat.batch import SamplerJob, run_many
+    from fss_sat.evaluation.batch import SamplerJob, run_many
 
     t = task("tables", "p01")
     rng = np.random.default_rng(0)
@@ -71,7 +71,7 @@ def test_run_many_reports_frames(capsys):
 
 
 def test_bench_reports_frames(capsys):
-    from fss_sat.cli.cmd_bench import BenchConfig, resolve_problems, run_bench
+    from fss_sat.evaluation.bench import BenchConfig, resolve_problems, run_bench
 
     cfg = BenchConfig(
         problems=resolve_problems(["tables"], ["p01"], DOMAINS), estimators=("vlm",), samplers=("threshold",),

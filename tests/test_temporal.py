@@ -10,10 +10,10 @@ import pytest
 
 from conftest import problem_paths, run_cli, space, task
 from fss_sat.errors import InputError
+from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.io import read_states, write_probabilities
 from fss_sat.samplers import ExactSampler, log_odds
 from fss_sat.temporal import TemporalSampler, TransitionModel, transition_log_prob
-from fss_sat.trajectories import random_walk
 
 MODELS = {
     "no-reset": TransitionModel(p_success=0.8, p_reset=0.0),
@@ -108,7 +108,7 @@ def test_exact_viterbi_equals_brute_force(domain, problem, n, mname, known, obje
 def test_transition_log_prob_matches_reference():
     t = task("gripper", "p01")  # gripper has actions that leave some states unchanged
     X = space("gripper", "p01").bit_matrix()
-    from fss_sat.trajectories import ActionTables
+    from fss_sat.temporal import ActionTables
 
     tab = ActionTables(t)
     for model in MODELS.values():
@@ -223,7 +223,7 @@ def test_maxsat_equals_exact_when_the_world_jumps(domain, problem, mname, known,
         acts = list(walk.actions) if known else None
         ex = exact(domain, problem, model)
         X = ex.predict_sequence(P, acts)
-        from fss_sat.trajectories import ActionTables
+        from fss_sat.temporal import ActionTables
 
         tab, keys = ActionTables(t), acts or [None] * n
         lr = model.log_reset(ex.log_n_states_)
@@ -248,7 +248,7 @@ def test_maxsat_window_longer_than_sequence_is_one_solve():
 @pytest.mark.parametrize("backend", ["cpsat", "rc2"])
 def test_window_timeout_falls_back_to_a_valid_linked_sequence(monkeypatch, backend):
     """A window solve that finds nothing in time returns some model of the hard clauses."""
-    import fss_sat.temporal as temporal
+    import fss_sat.temporal.window as temporal
 
     monkeypatch.setattr(temporal, f"_solve_{backend}", lambda hard, soft, n_vars, timeout: (None, True))
     t, walk, P = case("blocksworld", "p03", 6, seed=12)

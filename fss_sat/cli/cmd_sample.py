@@ -52,8 +52,8 @@ def register(sub) -> None:
 def run(args) -> int:
     import numpy as np
 
+    from fss_sat.evaluation.registry import SamplerSpec, TrainingData, make_sampler
     from fss_sat.io import read_frames, read_probabilities, read_states, write_states
-    from fss_sat.registry import SamplerSpec, TrainingData, make_sampler
 
     check_output_path(args.output, "states output")
     task = task_from(args)

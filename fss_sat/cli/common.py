@@ -1,11 +1,10 @@
-"""Helpers shared by the CLI commands: task arguments, rich output and progress bars."""
+"""Helpers shared by the CLI commands: task arguments, output checks and rich output."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-from contextlib import contextmanager
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # pragma: no cover - `fss-sat --help` loads no numpy / PDDL parser
@@ -21,12 +20,6 @@ def task_from(args: argparse.Namespace) -> Task:
     from fss_sat.domain import load_task
 
     return load_task(args.domain, args.problem)
-
-
-def console(stderr: bool = False):
-    from rich.console import Console
-
-    return Console(stderr=stderr, highlight=False, soft_wrap=True)
 
 
 def print_json(obj: object) -> None:
@@ -74,93 +67,5 @@ def check_output_dir(path: str | None, what: str) -> None:
         raise InputError(f"{path}: cannot write {what}: permission denied on {base}")
 
 
-def show_progress() -> bool:
-    """Progress bars go to stderr only when it is a terminal (never into logs or pipes)."""
-    try:
-        return sys.stderr.isatty()
-    except (AttributeError, ValueError):  # pragma: no cover - closed or replaced stderr
-        return False
-
-
-def _progress():
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-    columns = [TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn()]
-    return Progress(*columns, console=console(stderr=True), transient=True)
-
-
-@contextmanager
-def progress_bar(description: str, total: float | None = None, *, enabled: bool = True):
-    """A rich progress bar on stderr; yields a bar with `advance(n)` and `update(completed)`.
-
-    The bar is also callable as `bar(done, total=None)`, the library's progress-callback
-    signature (`StateSpace.build(progress=...)`, `compile_circuit(progress=...)`, ...).
-    Disabled, it is a no-op: nothing is printed and rich is not imported.
-    """
-    if not enabled:
-        yield _NullBar()
-        return
-    with _progress() as prog:
-        tid = prog.add_task(description, total=total)
-        yield _Bar(prog, tid)
-
-
-@contextmanager
-def progress_stages(*, enabled: bool = True):
-    """Bars for a library call with named stages: yields `report(stage, done, total=None)`.
-
-    Each new stage name gets its own bar below the earlier ones; this is the callback
-    `fss_sat.debug.check(progress=...)` takes. Disabled, `report` does nothing.
-    """
-    if not enabled:
-        yield _null_stage
-        return
-    with _progress() as prog:
-        tids: dict[str, object] = {}
-
-        def report(stage: str, done: float, total: float | None = None) -> None:
-            tid = tids.get(stage)
-            if tid is None:
-                tid = tids[stage] = prog.add_task(stage, total=total)
-            prog.update(tid, completed=done, total=total)
-
-        yield report
-
-
-def _null_stage(stage: str, done: float, total: float | None = None) -> None:
-    pass
-
-
-class _NullBar:
-    def __call__(self, done: float, total: float | None = None) -> None:
-        pass
-
-    def describe(self, text: str) -> None:
-        pass
-
-    def advance(self, n: float = 1) -> None:
-        pass
-
-    def update(self, completed: float, total: float | None = None) -> None:
-        pass
-
-
-class _Bar:
-    def __init__(self, prog, tid) -> None:
-        self._prog, self._tid = prog, tid
-
-    def __call__(self, done: float, total: float | None = None) -> None:
-        self.update(done, total)
-
-    def describe(self, text: str) -> None:
-        """Replace the bar's label (e.g. the block of work now running)."""
-        self._prog.update(self._tid, description=text)
-
-    def advance(self, n: float = 1) -> None:
-        self._prog.advance(self._tid, n)
-
-    def update(self, completed: float, total: float | None = None) -> None:
-        if total is None:
-            self._prog.update(self._tid, completed=completed)
-        else:
-            self._prog.update(self._tid, completed=completed, total=total)
+# the rich console and progress bars live in cli/progress.py; re-exported for the commands
+from fss_sat.cli.progress import console, progress_bar, progress_stages, show_progress  # noqa: E402,F401

@@ -1,4 +1,4 @@
-"""Maximum-likelihood valid state by weighted MaxSAT (python-sat RC2 or OR-Tools CP-SAT).
+"""Maximum-likelihood valid state by weighted MaxSAT (the rc2 or cpsat backend of `fss_sat.solve`).
 
 Objective: maximise `sum_i x_i w_i` with `w_i = logit(p_i) - logit(t)` over assignments that
 satisfy the task's hard constraints. The soft clauses are unit clauses weighted by
@@ -11,29 +11,25 @@ Speed-ups that keep the answer exact:
 - *lazy cycle bans* (`cycles="lazy"`, the default): acyclic relations are left out of the
   solver; a solution with a cycle gets that cycle's ban clause added and is solved again. The
   pool of bans is kept across frames, so it converges to the few cycles the data provokes;
-- each backend is built once per task: CP-SAT keeps one model and changes only the objective;
-  RC2 starts from a cached hard-clause formula (RC2 has no assumption interface, and adding
-  clauses to a stratified RC2 after solving is unsafe, pysat issue 203).
+- each backend is built once per task (`fss_sat.solve.make_backend`): cpsat keeps one model
+  and changes only the objective; rc2 starts each solve from a cached hard-clause formula.
 A frame whose solve passes `timeout` seconds returns the best valid state found so far and is
 flagged in `result_.timed_out`.
 """
 
 from __future__ import annotations
 
-import atexit
-import threading
 import time
-import weakref
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from pysat.solvers import Solver
 
 from fss_sat.constraints.base import Constraint, ConstraintConfig, find_cycle
 from fss_sat.encode import Encoding, encode
 from fss_sat.errors import InputError, SolverError, StateSpaceError
 from fss_sat.samplers.base import Sampler, log_odds, rng_of
+from fss_sat.solve import INFEASIBLE, SatOracle, make_backend
 
 BACKENDS = ("rc2", "cpsat", "compiled")  # "compiled": delegate to CompiledSampler
 
@@ -52,153 +48,29 @@ class MaxSatResult:
         return int(self.timed_out.sum())
 
 
-_LIVE_SOLVERS: weakref.WeakSet = weakref.WeakSet()
+#: CP-SAT presolve costs more than it saves on small models (measured: tables 8x6 1.6 -> 1.0 ms),
+#: and helps on large ones (blocksworld 12: 18 ms median without it, 8 ms with it)
+PRESOLVE_MIN_VARS = 200
 
 
-@atexit.register
-def _delete_live_solvers() -> None:
-    """Free persistent solvers before interpreter teardown, where pysat's `__del__` fails noisily."""
-    for s in list(_LIVE_SOLVERS):
-        s.delete()
-
-
-class _Feasibility:
-    """A persistent SAT solver over the hard clauses, to test assignments and repair timeouts."""
-
-    def __init__(self, clauses: list[list[int]]) -> None:
-        self._s = Solver(name="m22", bootstrap_with=clauses)
-        _LIVE_SOLVERS.add(self._s)
-
-    def add(self, clause: list[int]) -> None:
-        self._s.add_clause(clause)
-
-    def feasible(self, lits: list[int]) -> bool:
-        return bool(self._s.solve(assumptions=lits))
-
-    def any_model_near(self, lits: list[int], n_features: int) -> np.ndarray:
-        """Some model, steered towards `lits` by phases (used only when a solve timed out)."""
-        self._s.set_phases(lits)
-        if not self._s.solve():
-            raise SolverError("the hard constraints are unsatisfiable")
-        model = self._s.get_model()
-        out = np.zeros(n_features, dtype=bool)
-        for lit in model:
-            if 0 < lit <= n_features:
-                out[lit - 1] = True
-        return out
-
-    def close(self) -> None:
-        self._s.delete()
-
-
-class _RC2Backend:
-    """A fresh `RC2Stratified` per frame from the cached hard formula (adapt, exhaust, minz, blo=cluster)."""
-
-    def __init__(self, clauses: list[list[int]], n_vars: int, n_features: int) -> None:
-        from pysat.formula import WCNF
-
-        self.n_features = n_features
-        self.hard = WCNF()
-        for c in clauses:
-            self.hard.append(c)
-        self.hard.nv = max(self.hard.nv, n_vars)
-
-    def add_hard(self, clause: list[int]) -> None:
-        self.hard.append(clause)
-
-    def solve(self, weights: np.ndarray, timeout: float | None) -> tuple[np.ndarray | None, bool]:
-        from pysat.examples.rc2 import RC2Stratified
-
-        w = self.hard.copy()
-        for i, wi in enumerate(weights.tolist()):
-            if wi > 0:
-                w.append([i + 1], weight=wi)
-            elif wi < 0:
-                w.append([-(i + 1)], weight=-wi)
-        rc2 = RC2Stratified(w, solver="g3", adapt=True, exhaust=True, minz=True, blo="cluster")
-        timer = None
-        try:
-            if timeout is not None:
-                timer = threading.Timer(timeout, rc2.interrupt)
-                timer.start()
-            model = rc2.compute(expect_interrupt=timeout is not None)
-        finally:
-            if timer is not None:
-                timer.cancel()
-            rc2.delete()
-        if model is None:
-            return None, True
-        out = np.zeros(self.n_features, dtype=bool)
-        for lit in model:
-            if 0 < lit <= self.n_features:
-                out[lit - 1] = True
-        return out, False
-
-
-class _CpSatBackend:
-    """One CP-SAT model for the task; each frame sets a new objective (1 worker, fixed seed)."""
-
-    #: presolve costs more than it saves on small models (measured: tables 8x6 1.6 -> 1.0 ms),
-    #: and helps on large ones (blocksworld 12: 18 ms median without it, 8 ms with it)
-    PRESOLVE_MIN_VARS = 200
-
-    def __init__(self, enc: Encoding) -> None:
-        from ortools.sat.python import cp_model
-
-        self._cp = cp_model
-        self.n_features = enc.n_features
-        self.model = cp_model.CpModel()
-        self.x = [self.model.NewBoolVar(f"v{i + 1}") for i in range(enc.n_vars)]
-        # cardinality groups as native AtMostOne / ExactlyOne (no auxiliaries), the rest as clauses
-        n_vars = enc.n_features
-        for g in enc.groups:
-            c = enc.constraints[g.constraint]
-            if c.kind in ("at_most_one", "exactly_one"):
-                lits = [self.x[enc.var(a) - 1] for a in c.atoms]
-                (self.model.AddExactlyOne if c.kind == "exactly_one" else self.model.AddAtMostOne)(lits)
-            else:
-                for cl in enc.clauses[g.start : g.end]:
-                    self.add_hard(list(cl))
-                    n_vars = max(n_vars, max(abs(v) for v in cl))
-        self.presolve = n_vars >= self.PRESOLVE_MIN_VARS
-
-    def _lit(self, lit: int):
-        v = self.x[abs(lit) - 1]
-        return v if lit > 0 else v.Not()
-
-    def add_hard(self, clause: list[int]) -> None:
-        self.model.AddBoolOr([self._lit(l) for l in clause])
-
-    def solve(self, weights: np.ndarray, timeout: float | None) -> tuple[np.ndarray | None, bool]:
-        cp = self._cp
-        nz = np.flatnonzero(weights)
-        obj = self.model.Proto().objective  # maximise sum w x: CP-SAT minimises -sum w x
-        obj.vars.clear()
-        obj.coeffs.clear()
-        obj.clear_offset()
-        obj.vars.extend(nz.tolist())
-        obj.coeffs.extend((-weights[nz]).tolist())
-        obj.scaling_factor = -1.0
-        solver = cp.CpSolver()
-        p = solver.parameters
-        p.num_workers = 1
-        p.random_seed = 0
-        p.cp_model_presolve = self.presolve
-        if not self.presolve:
-            p.symmetry_level = 0
-        if timeout is not None:
-            p.max_time_in_seconds = float(timeout)
-        status = solver.Solve(self.model)
-        if status == cp.OPTIMAL:
-            timed_out = False
-        elif status == cp.FEASIBLE:
-            timed_out = True
-        elif status == cp.INFEASIBLE:
-            raise SolverError("the hard constraints are unsatisfiable")
+def _cpsat_backend(enc: Encoding):
+    """The cpsat backend for an encoding: cardinality groups as native AtMostOne / ExactlyOne
+    (no auxiliaries), the rest as clauses; presolve only on large models."""
+    hard: list[list[int]] = []
+    eo: list[list[int]] = []
+    amo: list[list[int]] = []
+    n_vars = enc.n_features
+    for g in enc.groups:
+        c = enc.constraints[g.constraint]
+        if c.kind in ("at_most_one", "exactly_one"):
+            (eo if c.kind == "exactly_one" else amo).append([enc.var(a) for a in c.atoms])
         else:
-            return None, True
-        vals = np.fromiter(solver.ResponseProto().solution, dtype=np.int64, count=len(self.x))[: self.n_features]
-        return vals.astype(bool), timed_out
+            for cl in enc.clauses[g.start : g.end]:
+                hard.append(list(cl))
+                n_vars = max(n_vars, max(abs(v) for v in cl))
+    return make_backend(
+        "cpsat", hard, enc.n_vars, exactly_one=eo, at_most_one=amo, presolve=n_vars >= PRESOLVE_MIN_VARS
+    )
 
 
 class MaxSatSampler(Sampler):
@@ -265,7 +137,7 @@ class MaxSatSampler(Sampler):
             base = self.encoding_
         clauses = [list(c) for c in base.clauses]
         self._solver_encoding = base
-        self._feas = _Feasibility(clauses)
+        self._feas = SatOracle(clauses)
         if self.backend == "compiled":  # the one import between the two: the fallback is passed in
             from fss_sat.samplers.compiled import CompiledSampler
 
@@ -280,9 +152,9 @@ class MaxSatSampler(Sampler):
                 fallback=cpsat,
             ).fit(states, constraints=cons)
         elif self.backend == "rc2":
-            self._backend = _RC2Backend(clauses, base.n_vars, self.task.n_features)
+            self._backend = make_backend("rc2", clauses, base.n_vars)
         else:
-            self._backend = _CpSatBackend(base)
+            self._backend = _cpsat_backend(base)
         self.cycle_bans_: list[tuple[str, ...]] = []
         self._ban_keys: set[tuple[str, ...]] = set()
         self._exact = None
@@ -320,12 +192,16 @@ class MaxSatSampler(Sampler):
         lits = [int(i + 1) if g else -int(i + 1) for i, g in enumerate(greedy)]
         if self.fast_path and self._feas.feasible(lits) and self._cycle_in(greedy) is None:
             return greedy, False, True
-        if not weights.any():  # every valid state is optimal (and RC2 cannot take zero soft clauses)
+        if not weights.any():  # every valid state is optimal 
             return self._repair(lits), False, False
         deadline = None if self.timeout is None else time.perf_counter() + self.timeout
         while True:
             left = None if deadline is None else max(1e-3, deadline - time.perf_counter())
-            bits, timed_out = self._backend.solve(weights, left)
+            res = self._backend.solve(weights=weights, timeout=left)
+            if res.status == INFEASIBLE:
+                raise SolverError("the hard constraints are unsatisfiable")
+            timed_out = res.timed_out
+            bits = None if res.model is None else res.model[: self.task.n_features]
             if bits is None:  # no solution before the timeout: any valid state near the threshold
                 bits = self._repair(lits)
                 return bits, True, False
@@ -338,7 +214,9 @@ class MaxSatSampler(Sampler):
 
     def _repair(self, lits: list[int]) -> np.ndarray:
         while True:
-            bits = self._feas.any_model_near(lits, self.task.n_features)
+            bits = self._feas.model_near(lits, self.task.n_features)
+            if bits is None:
+                raise SolverError("the hard constraints are unsatisfiable")
             cyc = self._cycle_in(bits)
             if cyc is None:
                 return bits

@@ -16,6 +16,7 @@ import numpy as np
 
 from fss_sat.domain import Task
 from fss_sat.errors import InputError
+from fss_sat.temporal import ActionTables
 
 
 @dataclass(frozen=True, slots=True)
@@ -29,37 +30,6 @@ class Trajectory:
 
     def action_names(self, task: Task) -> list[str]:
         return ["-" if a is None else str(task.actions[a]) for a in self.actions]
-
-
-class ActionTables:
-    """Bool `A x F` masks of every ground action's preconditions and effects, for vectorised
-    applicability and successor computation (walks, temporal scoring)."""
-
-    def __init__(self, task: Task) -> None:
-        A, F = len(task.actions), task.n_features
-        self.pre = np.zeros((A, F), dtype=bool)
-        self.neg = np.zeros((A, F), dtype=bool)
-        self.add = np.zeros((A, F), dtype=bool)
-        self.dele = np.zeros((A, F), dtype=bool)
-        for k, a in enumerate(task.actions):
-            self.pre[k, list(a.pre_pos)] = True
-            self.neg[k, list(a.pre_neg)] = True
-            self.add[k, list(a.add)] = True
-            self.dele[k, list(a.delete)] = True
-
-    def applicable_mask(self, s: np.ndarray) -> np.ndarray:
-        return ~np.any(self.pre & ~s, axis=1) & ~np.any(self.neg & s, axis=1)
-
-    def applicable(self, s: np.ndarray) -> np.ndarray:
-        """Indices of the actions applicable in `s`, in action order."""
-        return np.flatnonzero(self.applicable_mask(s))
-
-    def apply(self, s: np.ndarray, k: int) -> np.ndarray:
-        return (s & ~self.dele[k]) | self.add[k]
-
-    def successors(self, s: np.ndarray) -> np.ndarray:
-        """All `A x F` results of applying each action to `s` (applicable or not)."""
-        return (s[None, :] & ~self.dele) | self.add
 
 
 def random_walk(

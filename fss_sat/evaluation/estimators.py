@@ -31,7 +31,7 @@ import numpy as np
 
 from fss_sat.domain import Task
 from fss_sat.errors import InputError
-from fss_sat.trajectories import Trajectory
+from fss_sat.evaluation.trajectories import Trajectory
 
 #: probabilities returned by the estimators stay inside [P_MIN, 1 - P_MIN]
 P_MIN = 1e-6

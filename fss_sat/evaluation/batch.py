@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 
 from fss_sat.errors import InputError
-from fss_sat.metrics import predict_at_threshold, timed_predict
-from fss_sat.registry import SamplerSpec, TrainingData
+from fss_sat.evaluation.metrics import predict_at_threshold, timed_predict
+from fss_sat.evaluation.registry import SamplerSpec, TrainingData
 
 DEFAULT_CHUNK = 100
 #: seconds to wait for a Dask scheduler given by address
@@ -70,7 +70,7 @@ class SamplerJob:
     def build(self):
         """Load the task and make the fitted sampler through the registry (no caching)."""
         from fss_sat.domain import load_task
-        from fss_sat.registry import make_sampler
+        from fss_sat.evaluation.registry import make_sampler
 
         task = load_task(self.domain_path, self.problem_path)
         return make_sampler(self.sampler, task, self.spec, TrainingData(self.train_states, self.train_probs))

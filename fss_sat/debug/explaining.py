@@ -1,0 +1,122 @@
+"""`explain(task, state)`: validity, violated constraints, a minimum correction set and a
+smallest unsatisfiable core of one state against the task's constraints.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+from fss_sat.constraints.base import Constraint
+from fss_sat.debug.common import _constraints, _space, state_bits, violations
+from fss_sat.debug.reports import CoreItem, Explanation
+from fss_sat.domain import Task
+from fss_sat.encode import Encoding, encode
+from fss_sat.errors import SolverError
+
+
+# ---------------------------------------------------------------- explain
+
+
+def _flip_names(task: Task, a: np.ndarray, b: np.ndarray) -> tuple[str, ...]:
+    return tuple(task.features[i] for i in np.flatnonzero(a != b))
+
+
+def min_correction(enc: Encoding, bits: np.ndarray) -> np.ndarray:
+    """A satisfying feature row at minimum Hamming distance from `bits` (the rc2 backend,
+    unstratified, weight-1 soft units)."""
+    from fss_sat.solve import INFEASIBLE, make_backend
+
+    backend = make_backend("rc2", [list(c) for c in enc.clauses], enc.n_vars, stratified=False)
+    res = backend.solve([([lit], 1) for lit in enc.assumptions(bits)])
+    if res.status == INFEASIBLE:
+        raise SolverError(f"{enc.task.name}: the constraints are unsatisfiable; no state satisfies them")
+    return res.model[: enc.task.n_features].copy()
+
+
+def minimal_core(enc: Encoding, bits: np.ndarray) -> tuple[CoreItem, ...]:
+    """A smallest MUS (pysat `OptUx`) of constraint clause groups plus the state's literals.
+
+    Each constraint's clauses are guarded by one selector, so the core names whole
+    constraints; every constraint and every state literal weighs 1, so the core is the
+    shortest conflict between the state and the rules. () when the state satisfies them.
+    """
+    from pysat.examples.optux import OptUx
+    from pysat.formula import WCNF
+
+    if enc.satisfies(bits):
+        return ()
+    task = enc.task
+    by_constraint: dict[int, list[int]] = {}
+    for g in enc.groups:
+        by_constraint.setdefault(g.constraint, []).extend(range(g.start, g.end))
+    order = sorted(by_constraint)
+    sel = {ci: enc.n_vars + 1 + k for k, ci in enumerate(order)}
+    w = WCNF()
+    for ci in order:
+        for j in by_constraint[ci]:
+            w.append([*enc.clauses[j], -sel[ci]])
+    softs: list[tuple[str, int]] = [("c", ci) for ci in order]
+    for ci in order:
+        w.append([sel[ci]], weight=1)
+    for i, lit in enumerate(enc.assumptions(bits)):
+        w.append([lit], weight=1)
+        softs.append(("s", i))
+    with OptUx(w) as ox:
+        mus = ox.compute()
+    picked = sorted(softs[k - 1] for k in mus or ())
+    out = []
+    for what, i in picked:
+        if what == "c":
+            c = enc.constraints[i]
+            out.append(CoreItem("constraint", c.rule, c.source, c.atoms))
+        else:
+            out.append(CoreItem("state", atoms=(task.features[i],), value=bool(bits[i])))
+    return tuple(out)
+
+
+def explain(
+    task: Task,
+    state: Iterable[str] | Sequence[bool] | np.ndarray,
+    *,
+    constraints: Sequence[Constraint] | None = None,
+    rules: str | Sequence[str] | None = None,
+    max_states: int = 200_000,
+) -> Explanation:
+    """Explain one assignment (true atom names or a bool row) against the task's constraints.
+
+    `constraints` default to `derive_constraints(task, rules=rules)`. Validity is BFS
+    reachability when the space has at most `max_states` states, else constraint satisfaction.
+    """
+    bits = state_bits(task, state)
+    space = _space(task, max_states)
+    cons = _constraints(task, constraints, rules, reachable=space if space is not None else max_states)
+    enc = encode(task, cons)
+    viol = violations(task, cons, bits)
+    sat = enc.satisfies(bits)
+    if not sat and not viol:  # pragma: no cover - the encoding is exact for every kind
+        raise SolverError(f"{task.name}: the state falsifies the clauses but no constraint reports it")
+    if sat:
+        fixed, mus = bits, ()
+    else:
+        fixed, mus = min_correction(enc, bits), minimal_core(enc, bits)
+    flipped_reachable = None if space is None else space.contains(fixed)
+    nearest = None
+    if space is not None and not flipped_reachable:
+        M = space.bit_matrix()
+        nearest = _flip_names(task, bits, M[int(np.argmin((M != bits).sum(axis=1)))])
+    return Explanation(
+        task=task.name,
+        state=task.atoms_from_bits(bits),
+        valid=space.contains(bits) if space is not None else sat,
+        check="bfs" if space is not None else "constraints",
+        satisfies_constraints=sat,
+        violated=viol,
+        min_flips=_flip_names(task, bits, fixed),
+        flipped_state=task.atoms_from_bits(fixed),
+        flipped_reachable=flipped_reachable,
+        nearest_reachable_flips=nearest,
+        mus=mus,
+        n_constraints=len(cons),
+    )
