@@ -11,7 +11,7 @@ import numbers
 import re
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -163,3 +163,15 @@ def check_prob_matrix(task: Task, P: object) -> np.ndarray:
         what = "NaN" if np.isnan(v) else f"{v} outside [0, 1]"
         raise InputError(f"probabilities row {r}, feature {task.features[c]}: {what}")
     return arr
+
+
+def rng_of(random_state: Any) -> np.random.Generator:
+    """A numpy Generator from None, a seed or a Generator; `InputError` otherwise."""
+    if isinstance(random_state, np.random.Generator):
+        return random_state
+    try:
+        return np.random.default_rng(random_state)
+    except (TypeError, ValueError):
+        raise InputError(
+            f"random_state must be None, a non-negative integer or a numpy Generator, got {random_state!r}"
+        ) from None

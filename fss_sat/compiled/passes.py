@@ -18,19 +18,7 @@ import numpy as np
 
 from fss_sat.compiled.circuit import Circuit, Progress, _levels
 from fss_sat.errors import InputError
-
-
-def _rng(random_state: Any) -> np.random.Generator:
-    """A numpy Generator from None, a seed or a Generator; `InputError` otherwise (as
-    `fss_sat.samplers.base.rng_of`, which this layer may not import)."""
-    if isinstance(random_state, np.random.Generator):
-        return random_state
-    try:
-        return np.random.default_rng(random_state)
-    except (TypeError, ValueError):
-        raise InputError(
-            f"random_state must be None, a non-negative integer or a numpy Generator, got {random_state!r}"
-        ) from None
+from fss_sat.features import rng_of
 
 
 def _max_into(a: np.ndarray, b: np.ndarray) -> None:
@@ -255,7 +243,7 @@ class CompiledCircuit:
         if int(n) < 1:
             raise InputError(f"number of samples must be at least 1, got {n}")
         n = int(n)
-        rng = _rng(random_state)
+        rng = rng_of(random_state)
         arr = self._W(W)
         N = arr.shape[0]
         out = np.zeros((N, n, self.n_features), dtype=bool)

@@ -25,7 +25,7 @@ import numpy as np
 
 from fss_sat.domain import Task
 from fss_sat.errors import FssSatError, InputError
-from fss_sat.features import check_missing, check_prob_matrix, is_real, probs_from_dict, state_to_dict
+from fss_sat.features import check_missing, check_prob_matrix, is_real, probs_from_dict, rng_of, state_to_dict
 
 EPS = 1e-9  # probabilities are clipped to [EPS, 1 - EPS]: log-odds stay within +-20.7 nats
 
@@ -58,18 +58,6 @@ def check_threshold(t: float) -> float:
     if not (0.0 < v < 1.0) or math.isnan(v):
         raise InputError(f"threshold {t} must lie strictly between 0 and 1")
     return v
-
-
-def rng_of(random_state: Any) -> np.random.Generator:
-    """A numpy Generator from None, a seed or a Generator; `InputError` otherwise."""
-    if isinstance(random_state, np.random.Generator):
-        return random_state
-    try:
-        return np.random.default_rng(random_state)
-    except (TypeError, ValueError):
-        raise InputError(
-            f"random_state must be None, a non-negative integer or a numpy Generator, got {random_state!r}"
-        ) from None
 
 
 def bernoulli(Q: np.ndarray, n: int, rng: np.random.Generator) -> np.ndarray:
