@@ -19,7 +19,7 @@ _LAZY: dict[str, str] = {
     "ConstrainedEstimator": "fss_sat.adapters",
     "Constraint": "fss_sat.constraints.base",
     "ConstraintConfig": "fss_sat.constraints.base",
-    "compile_task": "fss_sat.constraints.derive",
+    "compile_task": "fss_sat.encode",
     "derive_constraints": "fss_sat.constraints.derive",
     "CheckReport": "fss_sat.debug",
     "Explanation": "fss_sat.debug",
@@ -67,10 +67,10 @@ if TYPE_CHECKING:  # static analysers and IDEs see the names; nothing is importe
     from fss_sat.compiled import Circuit, CompileConfig, CompiledCircuit, compile_circuit
     from fss_sat.compiled.torch_passes import TorchCircuit
     from fss_sat.constraints.base import Constraint, ConstraintConfig
-    from fss_sat.constraints.derive import compile_task, derive_constraints
+    from fss_sat.constraints.derive import derive_constraints
     from fss_sat.debug import CheckReport, Explanation, check, explain
     from fss_sat.domain import GroundAction, Task, load_task
-    from fss_sat.encode import Encoding, encode
+    from fss_sat.encode import Encoding, compile_task, encode
     from fss_sat.errors import FssSatError, GroundingError, InputError, PddlError, SolverError, StateSpaceError
     from fss_sat.features import Atom, parse_atom
     from fss_sat.samplers.base import NotFittedError

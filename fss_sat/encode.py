@@ -11,15 +11,15 @@ from __future__ import annotations
 import itertools
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
-from pysat.card import CardEnc, EncType
-from pysat.formula import CNF, WCNF, IDPool
+from pysat.formula import CNF, WCNF
 
 from fss_sat.constraints.base import Constraint, ConstraintConfig
+from fss_sat.constraints.cnf import PRIMITIVE_KINDS, VarPool, primitive_clauses
+from fss_sat.constraints.derive import derive_constraints
 from fss_sat.domain import Task
 from fss_sat.errors import InputError
-
-PAIRWISE_MAX = 6  # groups up to this size use pairwise at-most-one (no auxiliaries)
 
 
 @dataclass(frozen=True, slots=True)
@@ -31,33 +31,6 @@ class ClauseGroup:
     start: int
     end: int
     constraint: int  # index into Encoding.constraints
-
-
-class VarPool:
-    """Variables keyed by feature name or by auxiliary key; features are 1..F in order."""
-
-    def __init__(self, task: Task) -> None:
-        self._pool = IDPool()
-        for f in task.features:
-            self._pool.id(("f", f))
-        self.n_features = task.n_features
-        self.aux_names: dict[int, str] = {}
-
-    def feature(self, name: str) -> int:
-        return self._pool.id(("f", name))
-
-    def aux(self, key: tuple, label: str) -> int:
-        v = self._pool.id(("aux", *key))
-        self.aux_names.setdefault(v, label)
-        return v
-
-    @property
-    def top(self) -> int:
-        return self._pool.top
-
-    @property
-    def idpool(self) -> IDPool:
-        return self._pool
 
 
 def simple_cycles(nodes: Sequence[str], max_length: int) -> Iterable[tuple[str, ...]]:
@@ -79,25 +52,9 @@ def _edge(pred: str, u: str, v: str) -> str:
 
 def clauses_for(c: Constraint, pool: VarPool, config: ConstraintConfig) -> list[tuple[list[list[int]], str]]:
     """CNF clause groups for one constraint: a list of `(clauses, detail)` pairs."""
-    lits = [pool.feature(a) for a in c.atoms]
     k = c.kind
-    if k == "fixed_false":
-        return [([[-v] for v in lits], "")]
-    if k == "fixed_true":
-        return [([[v] for v in lits], "")]
-    if k == "mutex" or k == "nand":
-        return [([[-v for v in lits]], "")]
-    if k in ("at_most_one", "exactly_one"):
-        if len(lits) <= PAIRWISE_MAX:
-            cls = [[-a, -b] for a, b in itertools.combinations(lits, 2)]
-        else:
-            enc = CardEnc.atmost(lits=lits, bound=1, vpool=pool.idpool, encoding=EncType.seqcounter)
-            cls = [list(cl) for cl in enc.clauses]
-            for v in range(pool.n_features + 1, pool.top + 1):
-                pool.aux_names.setdefault(v, f"card:{c.rule}")
-        if k == "exactly_one":
-            cls = [list(lits)] + cls
-        return [(cls, "")]
+    if k in PRIMITIVE_KINDS:
+        return [(primitive_clauses(c, pool), "")]
     if k == "acyclic":
         pred = c.atoms[0].split("(")[0] if c.atoms else "?"
         present = set(c.atoms)
@@ -240,3 +197,15 @@ def encode(task: Task, constraints: Sequence[Constraint], config: ConstraintConf
                 source = c.source if not detail else f"{detail}"
                 groups.append(ClauseGroup(c.rule, source, start, len(clauses), ci))
     return Encoding(task, tuple(constraints), tuple(clauses), tuple(groups), pool.top, dict(pool.aux_names), cfg)
+
+
+def compile_task(
+    task: Task,
+    *,
+    rules: str | Sequence[str] | None = None,
+    cooc_states: Any = None,
+    config: ConstraintConfig | None = None,
+) -> Encoding:
+    """Derive and encode: the task's hard constraints as an `Encoding`."""
+    cfg = config or ConstraintConfig()
+    return encode(task, derive_constraints(task, rules=rules, cooc_states=cooc_states, config=cfg), cfg)

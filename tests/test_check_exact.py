@@ -11,7 +11,7 @@ import pytest
 from conftest import DATA, space, task
 from fss_sat.cli import main
 from fss_sat.compiled import CompileConfig, compile_encoding, compile_states, count_models, model_outside
-from fss_sat.constraints.derive import compile_task
+from fss_sat.encode import compile_task
 from fss_sat.debug import check
 
 NO_ACTIONS = (str(DATA / "no_actions_domain.pddl"), str(DATA / "no_actions_problem.pddl"))

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 from conftest import shipped_problems, space, task
 from fss_sat import InputError, SolverError
 from fss_sat.compiled import CompileConfig, CompiledCircuit, auto_order, compile_circuit, compile_encoding, compile_states
-from fss_sat.constraints.derive import compile_task
+from fss_sat.encode import compile_task
 from fss_sat.problems import generated_task
 from fss_sat.samplers import ExactSampler, MaxSatSampler, log_likelihood
 from fss_sat.samplers.base import log_odds

@@ -16,10 +16,10 @@ from fss_sat import load_task
 from fss_sat.constraints.base import ConstraintConfig
 from fss_sat.constraints.cooccurrence import cooccurrence_constraints
 from fss_sat.constraints.cycles import cycle_constraints
-from fss_sat.constraints.derive import compile_task, derive_constraints
+from fss_sat.constraints.derive import derive_constraints
 from fss_sat.constraints.invariants import invariant_constraints
 from fss_sat.constraints.static import static_constraints
-from fss_sat.encode import encode, simple_cycles
+from fss_sat.encode import compile_task, encode, simple_cycles
 from fss_sat.errors import InputError
 from fss_sat.models import count_models
 from fss_sat.shipped import encodings_root

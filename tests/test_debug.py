@@ -76,7 +76,7 @@ def test_single_flip_is_explained_and_repaired_by_one_flip(domain, problem):
 def test_single_flip_on_large_problems_is_explained_against_the_constraints(domain, problem):
     """Too large for BFS: a random-walk state (reachable by construction) with one flip that
     breaks a constraint; one flip must repair it to a constraint-satisfying state."""
-    from fss_sat.constraints.derive import compile_task
+    from fss_sat.encode import compile_task
     from fss_sat.evaluation.trajectories import random_walk
 
     t = task(domain, problem)

@@ -41,14 +41,6 @@ RANKS: dict[str, int] = {
 }
 SIBLINGS = [("solve", "compiled"), ("debug", "evaluation")]
 
-# Upward imports that exist today, each with the move that removes it (issue 13). The test
-# fails on any import not listed here, and on a listed one that has gone (so the list shrinks).
-KNOWN_UPWARD = {
-    # the acyclicity proof and `compile_task` encode constraints: they move to encode/solve
-    ("fss_sat.constraints.cycles", "fss_sat.encode"),
-    ("fss_sat.constraints.derive", "fss_sat.encode"),
-}
-
 
 def _modules() -> dict[str, Path]:
     out = {}
@@ -129,7 +121,7 @@ def test_every_room_has_a_rank():
 
 
 def test_no_import_goes_up_the_layering():
-    wrong, known = [], set()
+    wrong = []
     for module, edges in _graph().items():
         src = _room(module)
         for target, line in edges:
@@ -137,12 +129,8 @@ def test_no_import_goes_up_the_layering():
             if src == dst or dst == "__init__" and src == "__main__":
                 continue
             if dst == "__init__" or RANKS[dst] > RANKS[src] or (src, dst) in SIBLINGS or (dst, src) in SIBLINGS:
-                if (module, target) in KNOWN_UPWARD:
-                    known.add((module, target))
-                else:
-                    wrong.append(f"{MODULES[module].relative_to(PACKAGE.parent)}:{line}: {module} imports {target}")
+                wrong.append(f"{MODULES[module].relative_to(PACKAGE.parent)}:{line}: {module} imports {target}")
     assert wrong == []
-    assert sorted(KNOWN_UPWARD - known) == []  # a listed import was removed: drop it from the list
 
 
 def test_no_import_circle():

@@ -28,8 +28,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from fss_sat.constraints.derive import compile_task, parse_rules
+    from fss_sat.constraints.derive import parse_rules
     from fss_sat.domain import load_task
+    from fss_sat.encode import compile_task
     from fss_sat.io import read_states, write_text
 
     cfg = ConstraintConfig(cycle_encoding=args.cycle_encoding, max_cycle_length=args.max_cycle_length)
@@ -66,7 +67,7 @@ def _summary(enc, elapsed: float, *, stderr: bool) -> None:
 
 
 def _compile_all(domains: Path, out: Path, rules, cfg) -> int:
-    from fss_sat.constraints.derive import compile_task
+    from fss_sat.encode import compile_task
     from fss_sat.domain import load_task
 
     if not domains.is_dir():

@@ -19,8 +19,8 @@ from collections.abc import Sequence
 from pysat.solvers import Solver
 
 from fss_sat.constraints.base import Constraint, find_cycle
+from fss_sat.constraints.cnf import VarPool, primitive_clauses
 from fss_sat.domain import Task
-from fss_sat.encode import encode
 
 
 def candidate_relations(task: Task) -> list[tuple[str, tuple[str, ...]]]:
@@ -45,9 +45,10 @@ def prove_acyclic(task: Task, pred: str, nodes: Sequence[str], sound: Sequence[C
     if cyc is not None:
         return f"the initial state has the cycle {' -> '.join(cyc)}"
     node_set = set(nodes)
-    enc = encode(task, sound)
-    with Solver(name="m22", bootstrap_with=[list(c) for c in enc.clauses]) as solver:
-        top = enc.n_vars
+    pool = VarPool(task)
+    clauses = [cl for c in sound for cl in primitive_clauses(c, pool)]
+    with Solver(name="m22", bootstrap_with=clauses) as solver:
+        top = pool.top
         for act in task.actions:
             adds = [task.atoms[i] for i in act.add if task.atoms[i].predicate == pred]
             adds = [a for a in adds if a.args[0] in node_set and a.args[1] in node_set]

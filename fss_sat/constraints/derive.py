@@ -90,16 +90,3 @@ def _cooc(task: Task, states: np.ndarray | None, cfg: ConstraintConfig, reachabl
         return ()
     return cooccurrence_constraints(task, space.bit_matrix(), source="reachable states")
 
-
-def compile_task(
-    task: Task,
-    *,
-    rules: str | Sequence[str] | None = None,
-    cooc_states: np.ndarray | None = None,
-    config: ConstraintConfig | None = None,
-):
-    """Derive and encode: the task's hard constraints as an `Encoding`."""
-    from fss_sat.encode import encode
-
-    cfg = config or ConstraintConfig()
-    return encode(task, derive_constraints(task, rules=rules, cooc_states=cooc_states, config=cfg), cfg)

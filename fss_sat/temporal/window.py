@@ -55,7 +55,7 @@ class _WindowMaxSat:
         max_applicable: int | None = None,
     ) -> None:
         from fss_sat.constraints.base import ConstraintConfig
-        from fss_sat.constraints.derive import compile_task
+        from fss_sat.encode import compile_task
 
         self.task = task
         self.model = model
