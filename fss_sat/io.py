@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import io as _io
 import json
+import re
 import sys
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
@@ -295,3 +296,39 @@ def read_actions(task: Task, path: str | Path, n_frames: int | None = None) -> l
     if n_frames is not None and len(out) != n_frames:
         raise InputError(f"{path}: {len(out)} actions for {n_frames} frames; need one line per frame")
     return out
+
+
+_SAFE_LABEL = re.compile(r"^[A-Za-z0-9][A-Za-z0-9._-]{0,63}$")
+
+
+def problem_file_names(n: int, frames: Sequence[str] | None = None) -> list[str]:
+    """File names for `n` frames: `frame-<label>.pddl` when every label is a safe, unique file
+    name part, else `frame-<row>.pddl` with the row zero-padded (at least 4 digits)."""
+    if frames is not None and len(set(frames)) == len(frames) and all(_SAFE_LABEL.match(f) for f in frames):
+        return [f"frame-{f}.pddl" for f in frames]
+    width = max(4, len(str(max(n - 1, 0))))
+    return [f"frame-{i:0{width}d}.pddl" for i in range(n)]
+
+
+def write_problem_files(
+    task: Task, states: np.ndarray, out_dir: str | Path, *, frames: Sequence[str] | None = None
+) -> list[Path]:
+    """One planner-ready problem per state (`Task.with_init`) plus `domain.pddl`, in `out_dir`.
+
+    The folder is created if needed. Returns the problem paths, in frame order.
+    """
+    arr = _check_shape(task, np.asarray(states, dtype=bool), "states")
+    if frames is not None and len(frames) != len(arr):
+        raise InputError(f"{len(frames)} frame labels for {len(arr)} states")
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"{out_dir}: --pddl-out must be a folder, found a file")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{out_dir}: cannot create folder: {exc.strerror or exc}") from None
+    write_text(out / "domain.pddl", task.domain_text)
+    paths = [out / name for name in problem_file_names(len(arr), frames)]
+    for path, row in zip(paths, arr):
+        write_text(path, task.with_init(row))
+    return paths

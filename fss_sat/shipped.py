@@ -68,7 +68,16 @@ def shipped_domain(name: str) -> ShippedDomain:
     for d in doms:
         if d.name == name.lower():
             return d
-    raise InputError(f"unknown domain '{name}': not a file and not a shipped domain ({', '.join(d.name for d in doms)})")
+    shown = name if len(name) <= 60 else name[:57] + "..."
+    raise InputError(f"unknown domain '{shown}': not a file and not a shipped domain ({', '.join(d.name for d in doms)})")
+
+
+def is_file(path: str | Path) -> bool:
+    """`Path.is_file` that answers False for strings no file system accepts (too long, NUL)."""
+    try:
+        return Path(path).is_file()
+    except (OSError, ValueError):
+        return False
 
 
 def looks_like_name(arg: str | Path) -> bool:
@@ -84,10 +93,10 @@ def resolve_task_paths(domain: str | Path, problem: str | Path) -> tuple[str, st
     domains. Anything else is returned unchanged, so a missing file keeps its own error.
     """
     d, p = str(domain), str(problem)
-    if Path(d).is_file() or not looks_like_name(d):
+    if is_file(d) or not looks_like_name(d):
         return d, p
     dom = shipped_domain(d)
-    if Path(p).is_file() or not looks_like_name(p):
+    if is_file(p) or not looks_like_name(p):
         return str(dom.domain_file), p
     if p.lower() not in dom.problems:
         raise InputError(f"unknown problem '{p}' for shipped domain '{dom.name}' ({', '.join(dom.problems)})")

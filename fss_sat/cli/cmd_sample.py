@@ -8,6 +8,7 @@ Viterbi when the task is enumerable under `TEMPORAL_MAX_STATES`, else fixed-lag 
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from fss_sat.cli.common import add_task_args, check_output_path, console, progress_bar, task_from
 from fss_sat.errors import InputError
@@ -35,6 +36,9 @@ def register(sub) -> None:
     p.add_argument("--train-probs", metavar="P.csv", help="the estimator's probabilities on the --train frames (nn samplers)")
     p.add_argument("--missing", default="error", choices=("error", "prior"), help="missing features: error or p = 0.5")
     p.add_argument("-o", "--output", metavar="OUT.csv", help="States CSV output (default: stdout)")
+    p.add_argument(
+        "--pddl-out", metavar="DIR", help="also write DIR/domain.pddl and one problem per frame with its state as :init"
+    )
     t = p.add_argument_group("temporal", "treat the frames as a sequence linked by actions (--sampler is ignored)")
     t.add_argument("--temporal", action="store_true", help="MAP state sequence under the transition model")
     t.add_argument("--actions", metavar="ACTIONS.txt", help="line i: ground action tried before frame i, or - (default: all unknown)")
@@ -56,6 +60,8 @@ def run(args) -> int:
     from fss_sat.io import read_frames, read_probabilities, read_states, write_states
 
     check_output_path(args.output, "states output")
+    if args.pddl_out and Path(args.pddl_out).exists() and not Path(args.pddl_out).is_dir():
+        raise InputError(f"{args.pddl_out}: --pddl-out must be a folder, found a file")
     task = task_from(args)
     frames = read_frames(task, args.probs, missing=args.missing)
     P = frames.P
@@ -83,6 +89,7 @@ def run(args) -> int:
             timed_out += res.n_timed_out if res is not None else 0
             bar.advance(min(chunk, P.shape[0] - lo))
     write_states(task, out, args.output or "-", frames=frames.labels)
+    _write_pddl(args, task, out, frames.labels)
     if timed_out:
         console(stderr=True).print(f"warning: {timed_out} frame(s) hit the timeout; their states are the best found")
     return 0
@@ -100,7 +107,15 @@ def _run_temporal(args, task, P, labels) -> int:
     ).fit()
     out = sampler.predict_sequence(P, actions)
     write_states(task, out, args.output or "-", frames=labels)
+    _write_pddl(args, task, out, labels)
     timed_out = getattr(sampler, "window_timeouts_", 0)
     if timed_out:
         console(stderr=True).print(f"warning: {timed_out} window(s) hit the timeout; their states are the best found")
     return 0
+
+
+def _write_pddl(args, task, states, labels) -> None:
+    if args.pddl_out:
+        from fss_sat.io import write_problem_files
+
+        write_problem_files(task, states, args.pddl_out, frames=labels)

@@ -15,6 +15,7 @@ import itertools
 from collections.abc import Sequence
 from pathlib import Path
 
+from fss_sat.domain.goal import goal_of
 from fss_sat.domain.lift import conjuncts, effects, type_union
 from fss_sat.domain.model import ROOT_TYPE, ActionSchema, GroundAction, LiftedAtom, LiftedLiteral, PredicateSchema, Task, is_subtype
 from fss_sat.domain.parse import direct_names, names_under, parse, read_text, subtrees
@@ -23,19 +24,31 @@ from fss_sat.errors import GroundingError, PddlError
 from fss_sat.features import Atom
 
 
-def load_task(domain_path: str | Path, problem_path: str | Path) -> Task:
-    """Parse `domain_path` and `problem_path` with the `pddl` package and ground them.
+def load_task(domain: str | Path, problem: str | Path) -> Task:
+    """Parse a domain and a problem with the `pddl` package and ground them.
 
-    Either may also be a shipped name: `load_task("tables", "p01")` (see `fss_sat.shipped`).
+    Each of `domain` and `problem` is a file path, PDDL text (a `str` starting with `(` or
+    `;`, or spanning lines, as s3e and unified-planning accept) or a shipped name:
+    `load_task("tables", "p01")` (see `fss_sat.shipped`).
 
     Raises `InputError` for missing files, `PddlError` for malformed or unsupported PDDL and
-    `GroundingError` when the problem does not fit the domain. Messages name file and line.
+    `GroundingError` when the problem does not fit the domain. Messages name the file (or
+    `<domain string>`) with line and column.
     """
     from fss_sat.shipped import resolve_task_paths
 
-    dpath, ppath = resolve_task_paths(domain_path, problem_path)
-    dtext = read_text(dpath, "domain")
-    ptext = read_text(ppath, "problem")
+    dtext = pddl_text(domain)
+    ptext = pddl_text(problem)
+    if dtext is None or ptext is None:
+        dpath, ppath = resolve_task_paths("" if dtext is not None else domain, "" if ptext is not None else problem)
+    if dtext is None:
+        dtext = read_text(dpath, "domain")
+    else:
+        dpath = "<domain string>"
+    if ptext is None:
+        ptext = read_text(ppath, "problem")
+    else:
+        ppath = "<problem string>"
     domain, dtree = parse(dtext, dpath, "domain")
     validate_domain(dtree, dpath)
     problem, ptree = parse(ptext, ppath, "problem")
@@ -154,11 +167,33 @@ def load_task(domain_path: str | Path, problem_path: str | Path) -> Task:
         static_atoms=static_true,
         actions=ground,
         init=init,
+        domain_text=dtext,
+        problem_text=ptext,
+        goal=goal_of(problem.goal, index, static_true),
+        static_init=tuple(dict.fromkeys(a for a in init_atoms if not pred_map[a.predicate].fluent)),
+        init_span=_span(ptree, "init"),
     )
 
 
 def _objects_of(objects, object_types, types, union: tuple[str, ...]) -> list[str]:
     return [o for o in objects if any(is_subtype(types, object_types[o], t) for t in union)]
+
+
+def pddl_text(arg: str | Path) -> str | None:
+    """`arg` itself when it is PDDL text rather than a path or a name, else None."""
+    if not isinstance(arg, str):
+        return None
+    head = arg.lstrip()
+    if head.startswith(("(", ";")) or "\n" in arg:
+        return arg
+    return None
+
+
+def _span(tree, rule: str) -> tuple[int, int] | None:
+    """Character span of the first `rule` subtree."""
+    found = subtrees(tree, rule)
+    meta = found[0].meta if found else None
+    return (meta.start_pos, meta.end_pos) if meta is not None and not meta.empty else None
 
 
 def _first_position(tree, rule: str) -> tuple[int, int]:

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from fss_sat.errors import InputError
 from fss_sat.features import Atom, parse_atom
+
+if TYPE_CHECKING:
+    from fss_sat.domain.goal import Goal
 
 ROOT_TYPE = "object"
 
@@ -92,6 +96,11 @@ class Task:
     static_atoms: frozenset[Atom]
     actions: tuple[GroundAction, ...]
     init: tuple[int, ...]
+    domain_text: str = ""  # the PDDL sources, for planners and `with_init`
+    problem_text: str = ""
+    goal: Goal | None = None
+    static_init: tuple[Atom, ...] = ()  # true static atoms in `:init` source order
+    init_span: tuple[int, int] | None = None  # characters of the `(:init ...)` block in problem_text
     features: tuple[str, ...] = field(init=False)
     index: Mapping[str, int] = field(init=False)
 
@@ -167,6 +176,54 @@ class Task:
         out[list(action.delete)] = False
         out[list(action.add)] = True
         return out
+
+    def state_bits(self, state: Mapping[str, Any] | Sequence[bool] | np.ndarray) -> np.ndarray:
+        """A full state as a bit row: a dict over every feature (static atoms ignored) or a row.
+
+        Unknown atoms, values other than true/false/0/1 and missing features raise `InputError`.
+        """
+        if not isinstance(state, Mapping):
+            row = np.asarray(state)
+            if row.shape != (self.n_features,):
+                raise InputError(f"state has shape {row.shape}, expected ({self.n_features},) for {self.name}")
+            if row.dtype != bool and not np.isin(row, (0, 1)).all():
+                raise InputError(f"state of {self.name} has values other than 0 and 1")
+            return row.astype(bool)
+        bits = np.zeros(self.n_features, dtype=bool)
+        seen = np.zeros(self.n_features, dtype=bool)
+        for name, value in state.items():
+            if not isinstance(value, (bool, np.bool_)) and value not in (0, 1):
+                raise InputError(f"atom '{name}': state value {value!r} is not true or false")
+            if self.is_static_name(name):
+                continue
+            i = self.feature_index(name)
+            bits[i], seen[i] = bool(value), True
+        if not seen.all():
+            missing = [self.features[i] for i in np.flatnonzero(~seen)]
+            raise InputError(f"state gives no value for '{missing[0]}' ({len(missing)} feature(s) of {self.name} missing)")
+        return bits
+
+    def goal_satisfied(self, state: Mapping[str, Any] | Sequence[bool] | np.ndarray) -> bool:
+        """Whether a state satisfies the problem's goal."""
+        if self.goal is None:
+            raise InputError(f"{self.problem_path}: the task has no goal")
+        if self.goal.unsupported:
+            raise InputError(f"{self.problem_path}: {self.goal.unsupported}")
+        return self.goal.satisfied(self.state_bits(state))
+
+    def with_init(self, state: Mapping[str, Any] | Sequence[bool] | np.ndarray) -> str:
+        """The problem as PDDL text with `state` as its `:init` (static atoms kept, byte-stable).
+
+        Everything but the `(:init ...)` block is the problem's own text. The block lists the
+        true static atoms in source order, then the true features in canonical order.
+        """
+        from fss_sat.domain.pddl_text import replace_init
+
+        bits = self.state_bits(state)
+        if self.init_span is None or not self.problem_text:
+            raise InputError(f"{self.name}: the task keeps no problem text to rewrite")
+        atoms = [*self.static_init, *(self.atoms[i] for i in np.flatnonzero(bits))]
+        return replace_init(self.problem_text, self.init_span, atoms)
 
     def action_by_name(self, name: str) -> GroundAction:
         key = name.replace(" ", "").lower()

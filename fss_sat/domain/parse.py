@@ -60,8 +60,10 @@ def _parser():
 
 def read_text(path: str | Path, what: str) -> str:
     """The text of a PDDL file; `InputError` naming the file when it is missing or unreadable."""
+    from fss_sat.shipped import is_file
+
     p = Path(path)
-    if not p.is_file():
+    if not is_file(p):
         raise InputError(f"{path}: {what} file not found")
     try:
         return p.read_text()
