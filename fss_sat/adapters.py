@@ -1,34 +1,380 @@
-"""Drop-in wrappers for existing state estimators (s3e-style) and planners.
+"""A drop-in for s3e's `SemanticStateEstimator` whose states always obey the domain.
 
-`ConstrainedEstimator(estimator, sampler)` wraps any object with
-`estimate_probabilities(images) -> dict[str, float | None]` (the s3e interface) and returns
-valid `dict[str, bool]` states from `__call__(images)`, so it replaces a thresholding
-estimator wherever one was used.
+`ConstrainedEstimator(estimator, sampler=None)` wraps either protocol:
+
+- s3e 0.5 (`estimate(images, *, predicates, calibrator, keep_raw, inference_kwargs)` returning a
+  `PredictionSet`): `SemanticStateEstimator.from_pddl(domain, problem, vlm=...)`;
+- the old one: any object with `estimate_probabilities(images) -> dict[str, float | None]`.
+
+`ce(images, confidence=None)` is s3e's `__call__` with the thresholding replaced by the
+sampler: the maximum-likelihood valid state under a prior bias of `-logit(confidence)`.
+`ce.estimate(...)` and `ce.estimate_averaged(...)` return a `ConstrainedEstimate` whose
+`.state` is that same dict. Every state holds every feature and every static atom (with its
+`:init` value), so `ce.to_up_state(state)` is the full Unified Planning state.
+s3e and unified-planning are imported only inside the methods that need them.
 """
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+import copy
+import dataclasses
+import itertools
+import math
+import os
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol
 
+import numpy as np
+
+from fss_sat.domain import Task, load_task
 from fss_sat.errors import InputError
+from fss_sat.features import Atom, is_real, parse_atom, probs_from_dict, state_to_dict
 from fss_sat.samplers.base import Sampler
+from fss_sat.shipped import is_file
+
+if TYPE_CHECKING:
+    from s3e import PredictionSet
+
+PLANNING_HINT = "pip install 'fss_sat[planning]'"
 
 
 class ProbabilisticEstimator(Protocol):
+    """The old protocol: one probability per atom (`None`: no evidence)."""
+
     def estimate_probabilities(self, images: Any) -> dict[str, float | None]: ...
 
 
-class ConstrainedEstimator:
-    """An estimator whose states always obey the domain: `sampler(estimator.estimate_probabilities(x))`."""
+@dataclasses.dataclass(frozen=True)
+class ConstrainedEstimate:
+    """One frame's result: the valid state and what it was computed from.
 
-    def __init__(self, estimator: ProbabilisticEstimator, sampler: Sampler) -> None:
-        if not callable(getattr(estimator, "estimate_probabilities", None)):
-            raise InputError(f"{type(estimator).__name__} has no estimate_probabilities(images) method")
+    `state`: every feature and static atom -> bool, a valid state (keys in the estimator's own
+    predicate order when it has one); `probabilities`: P(true) per feature as the sampler saw
+    it (canonical order; unqueried or abstaining atoms are 0.5); `predictions`: the s3e
+    `PredictionSet` (calibrated when a calibrator was passed; None for old-style estimators);
+    `confidence`: the threshold prior used.
+    """
+
+    state: dict[str, bool]
+    probabilities: dict[str, float]
+    predictions: PredictionSet | None
+    confidence: float
+
+    @property
+    def flipped(self) -> tuple[str, ...]:
+        """Features where the state differs from thresholding at `confidence` (the repairs)."""
+        return tuple(f for f, p in self.probabilities.items() if (p >= self.confidence) != self.state[f])
+
+
+def _check_confidence(value: Any) -> float:
+    if not is_real(value) or not 0.0 < float(value) < 1.0 or math.isnan(float(value)):
+        raise InputError(f"confidence must be a number strictly between 0 and 1, got {value!r}")
+    return float(value)
+
+
+def _is_sampler(obj: Any) -> bool:
+    return callable(getattr(obj, "predict", None)) and isinstance(getattr(obj, "task", None), Task)
+
+
+def with_threshold(sampler: Any, threshold: float) -> Any:
+    """A copy of `sampler` with another threshold; `sampler` itself is left as it is.
+
+    A shallow copy is safe for every shipped kind: a fitted sampler only reads its fitted
+    parts at predict time (threshold: none; greedy: the mutex matrix; exact: the state
+    matrix; compiled: the circuit, whose scratch buffers do not depend on the threshold, and
+    its fallback, re-synced to the caller's threshold before each use; MaxSAT: the solver,
+    which takes the weights per call, and the pool of lazy cycle bans, sound for any
+    threshold, which copies share and extend in place). A `Pipeline` gets a copy of its
+    second stage. Fit `sampler` first, or each copy fits itself on first use.
+    """
+    out = copy.copy(sampler)
+    if dataclasses.is_dataclass(sampler) and hasattr(sampler, "second"):  # Pipeline(first, second)
+        out.second = with_threshold(sampler.second, threshold)
+    else:
+        out.threshold = threshold
+    return out
+
+
+def _static_groundings(task: Task) -> list[str]:
+    """Every type-consistent grounding of every static predicate, in domain and object order."""
+    out = []
+    for p in task.predicates:
+        if not p.fluent:
+            domains = [task.objects_of(types) for _, types in p.params]
+            out += [str(Atom(p.name, combo)) for combo in itertools.product(*domains)]
+    return out
+
+
+def _key(name: str) -> str:
+    return str(name).replace(" ", "").lower()
+
+
+def _is_file(text: str) -> bool:
+    return "(" not in text and is_file(text)
+
+
+def _s3e_arg(arg: str | Path, resolved: str) -> str:
+    """What s3e's parser takes for a `load_task` argument: PDDL text, or a `.pddl` path
+    (`resolved`, the task's file, for a shipped name; other file names are read as text)."""
+    text = os.fspath(arg)
+    if not _is_file(text) and "(" in text:
+        return text
+    path = text if _is_file(text) else resolved
+    return path if path.lower().endswith(".pddl") else Path(path).read_text()
+
+
+class ConstrainedEstimator:
+    """A state estimator whose states are the most likely valid ones (see the module docstring).
+
+    `sampler`: a fitted or unfitted fss_sat sampler bound to the estimator's task; None builds
+    `MaxSatSampler(load_task(estimator.domain_pddl, estimator.problem_pddl))`. Probabilities
+    for atoms the estimator was not asked about are the prior (p = 0.5). Other attributes
+    (`engine`, `up_problem`, `calibration_meta`, ...) are the wrapped estimator's.
+    """
+
+    def __init__(self, estimator: Any, sampler: Sampler | None = None) -> None:
+        self._s3e = callable(getattr(estimator, "estimate", None))
+        if not self._s3e and not callable(getattr(estimator, "estimate_probabilities", None)):
+            raise InputError(
+                f"{type(estimator).__name__} has no estimate_probabilities(images) method "
+                "and no s3e estimate(images) method"
+            )
         self.estimator = estimator
+        self._pddl: tuple[str, str] | None = None
+        domain, problem = getattr(estimator, "domain_pddl", None), getattr(estimator, "problem_pddl", None)
+        if domain is not None and problem is not None:
+            self._pddl = (os.fspath(domain), os.fspath(problem))
+        if sampler is None:
+            if self._pddl is None:
+                raise InputError(
+                    f"{type(estimator).__name__} has no domain_pddl/problem_pddl: pass a sampler, "
+                    "e.g. ConstrainedEstimator(estimator, MaxSatSampler(load_task(domain, problem)))"
+                )
+            from fss_sat.samplers.maxsat import MaxSatSampler
+
+            sampler = MaxSatSampler(load_task(*self._pddl))
+        self._install(sampler)
+
+    # ------------------------------------------------------------------ state
+    def _install(self, sampler: Any) -> None:
+        if not _is_sampler(sampler):
+            raise InputError(f"sampler must be an fss_sat sampler bound to a task, got {type(sampler).__name__}")
+        task = sampler.task
+        statics = _static_groundings(task)
+        static_true = {str(a) for a in task.static_atoms}
+        known = {*task.features, *statics}
+        own = list(getattr(self.estimator, "predicates", None) or ())
+        unknown = [p for p in own if _key(p) not in known and not task.is_static_name(_key(p))]
+        if unknown:
+            more = f" and {len(unknown) - 1} more" if len(unknown) > 1 else ""
+            raise InputError(f"estimator predicate '{unknown[0]}'{more} is not an atom of {task.name}")
+        unasked = set(task.features) - {_key(p) for p in own} if own else set()
+        if unasked:
+            first = next(f for f in task.features if f in unasked)
+            raise InputError(f"feature '{first}' of {task.name} is not among the estimator's predicates")
+        # output keys: the estimator's own spelling and order, then the task's remaining atoms
+        self._keys = {_key(p): p for p in own}
+        for name in (*task.features, *statics):
+            self._keys.setdefault(name, name)
+        self._static = {k: (k in static_true) for k in self._keys if k not in task.index}
         self.sampler = sampler
+        self._derived: dict[float, Any] = {}
+        self._up: Any = None
+
+    @property
+    def task(self) -> Task:
+        return self.sampler.task
+
+    @property
+    def predicates(self) -> list[str]:
+        """The estimator's grounded predicates (every feature and static atom if it has none)."""
+        own = getattr(self.estimator, "predicates", None)
+        return list(own) if own is not None else list(self._keys.values())
+
+    @property
+    def confidence(self) -> float:
+        """The default `confidence`: the estimator's own, else the sampler's threshold."""
+        own = getattr(self.estimator, "confidence", None)
+        return own if own is not None else self.sampler.threshold
+
+    @confidence.setter
+    def confidence(self, value: float) -> None:
+        value = _check_confidence(value)
+        if hasattr(self.estimator, "confidence"):
+            self.estimator.confidence = value
+        else:
+            self.sampler = with_threshold(self.sampler, value)
+            self._derived = {}
+
+    def __getattr__(self, name: str) -> Any:
+        if name.startswith("_") or "estimator" not in self.__dict__:
+            raise AttributeError(name)
+        return getattr(self.estimator, name)
+
+    def sampler_for(self, confidence: float | None = None) -> Any:
+        """The sampler used at `confidence`: the given one at its own threshold, else a copy."""
+        t = _check_confidence(self.confidence if confidence is None else confidence)
+        base = self.sampler
+        if t == float(base.threshold):
+            return base
+        if t not in self._derived:
+            inner = getattr(base, "second", base)
+            if isinstance(inner, Sampler) and not hasattr(inner, "fitted_") and not inner.requires_data:
+                inner.fit()  # what its first use would do; the copies share the fit
+            self._derived[t] = with_threshold(base, t)
+        return self._derived[t]
+
+    # ------------------------------------------------------------- estimation
+    def _constrain(
+        self, probs: Mapping[str, float | None], predictions: Any, confidence: float | None
+    ) -> ConstrainedEstimate:
+        task = self.task
+        t = _check_confidence(self.confidence if confidence is None else confidence)
+        row = probs_from_dict(task, probs, missing="prior")
+        bits = self.sampler_for(t).predict(row[None, :])[0]
+        values = {**state_to_dict(task, bits), **self._static}
+        state = {out: values[k] for k, out in self._keys.items()}
+        return ConstrainedEstimate(state, dict(zip(task.features, row.tolist())), predictions, t)
+
+    def _s3e_kwargs(self, method: str, predicates: Sequence[str] | None, calibrator: Any,
+                    keep_raw: bool, inference_kwargs: Mapping[str, Any] | None, extra: dict[str, Any]) -> dict[str, Any]:
+        kwargs = dict(extra)
+        if predicates is not None:
+            if isinstance(predicates, (str, bytes)) or not isinstance(predicates, Iterable):
+                raise InputError(f"predicates must be a list of atoms, got {type(predicates).__name__}")
+            predicates = list(predicates)
+            own = getattr(self.estimator, "predicates", None)
+            allowed = set(own) if own is not None else set(self._keys.values())
+            for p in predicates:
+                if p not in allowed:
+                    raise InputError(f"unknown atom '{p}' in predicates=: not a predicate of {self.task.name}")
+            kwargs["predicates"] = predicates
+        if calibrator is not None:
+            kwargs["calibrator"] = calibrator
+        if keep_raw:
+            kwargs["keep_raw"] = True
+        if inference_kwargs is not None:
+            kwargs["inference_kwargs"] = dict(inference_kwargs)
+        if kwargs and not self._s3e:
+            raise InputError(f"{method}({next(iter(kwargs))}=...) needs an s3e estimator with estimate(images, ...)")
+        return kwargs
+
+    def estimate(self, images: Any, *, predicates: Sequence[str] | None = None, calibrator: Any = None,
+                 keep_raw: bool = False, inference_kwargs: Mapping[str, Any] | None = None,
+                 confidence: float | None = None, **kwargs: Any) -> ConstrainedEstimate:
+        """s3e's `estimate` (the keyword arguments pass through), then the constrained state.
+
+        Atoms left out by `predicates=` are the prior (p = 0.5); old-style estimators take no
+        keyword arguments but `confidence`.
+        """
+        kw = self._s3e_kwargs("estimate", predicates, calibrator, keep_raw, inference_kwargs, kwargs)
+        if not self._s3e:
+            return self._constrain(self.estimator.estimate_probabilities(images), None, confidence)
+        self._check_problem()
+        predictions = self.estimator.estimate(images, **kw)
+        return self._constrain(predictions.probabilities(), predictions, confidence)
+
+    def estimate_averaged(self, scenes: Iterable[Any], *, predicates: Sequence[str] | None = None,
+                          calibrator: Any = None, keep_raw: bool = False,
+                          inference_kwargs: Mapping[str, Any] | None = None, confidence: float | None = None,
+                          **kwargs: Any) -> ConstrainedEstimate:
+        """s3e's `estimate_averaged` (masses averaged over scenes), then the constrained state.
+
+        Old-style estimators: the mean of their probabilities (`None` or absent: 0.5).
+        """
+        scenes = list(scenes)
+        if not scenes:
+            raise InputError("estimate_averaged needs at least one scene")
+        kw = self._s3e_kwargs("estimate_averaged", predicates, calibrator, keep_raw, inference_kwargs, kwargs)
+        if self._s3e:
+            self._check_problem()
+            if callable(getattr(self.estimator, "estimate_averaged", None)):
+                predictions = self.estimator.estimate_averaged(scenes, **kw)
+            else:
+                sets = [self.estimator.estimate(s, **kw) for s in scenes]
+                predictions = type(sets[0]).average(sets)
+            return self._constrain(predictions.probabilities(), predictions, confidence)
+        rows = [probs_from_dict(self.task, self.estimator.estimate_probabilities(s), missing="prior") for s in scenes]
+        return self._constrain(dict(zip(self.task.features, np.mean(rows, axis=0).tolist())), None, confidence)
+
+    def _check_problem(self) -> None:
+        if self._pddl is not None and getattr(self.estimator, "problem_pddl", None) not in (None, self._pddl[1]):
+            raise InputError("the estimator's problem changed: switch both with ce.set_problem(domain, problem)")
+
+    def __call__(self, images: Any, confidence: float | None = None) -> dict[str, bool]:
+        """The most likely valid state, `{atom: bool}` for every feature and static atom (s3e's call)."""
+        return self.estimate(images, confidence=confidence).state
 
     def estimate_probabilities(self, images: Any) -> dict[str, float | None]:
-        return self.estimator.estimate_probabilities(images)
+        """The estimator's raw probabilities (s3e: `estimate(images).probabilities()`)."""
+        if callable(getattr(self.estimator, "estimate_probabilities", None)):
+            return self.estimator.estimate_probabilities(images)
+        return dict(self.estimator.estimate(images).probabilities())
 
-    def __call__(self, images: Any) -> dict[str, bool]:
-        return self.sampler(self.estimator.estimate_probabilities(images))
+    # ---------------------------------------------------------------- interop
+    def to_up_state(self, state: Mapping[str, bool]) -> Any:
+        """A Unified Planning `UPState`: the estimator's `to_up_state`, else built from the task's PDDL.
+
+        Static atoms missing from `state` get their `:init` value.
+        """
+        given = {_key(k) for k in state}
+        state = {**state, **{self._keys[k]: v for k, v in self._static.items() if k not in given}}
+        own = getattr(self.estimator, "to_up_state", None)
+        if callable(own):
+            return own(state)
+        try:
+            from unified_planning.io import PDDLReader
+            from unified_planning.model import UPState
+        except ImportError:
+            raise InputError(f"to_up_state needs unified-planning: {PLANNING_HINT}") from None
+        if self._up is None:
+            domain, problem = self._pddl or (self.task.domain_path, self.task.problem_path)
+            reader = PDDLReader()
+            if _is_file(domain) and _is_file(problem):
+                self._up = reader.parse_problem(domain, problem)
+            else:
+                self._up = reader.parse_problem_string(domain, problem)
+        up = self._up
+        fluents = {f.name.lower(): f for f in up.fluents}
+        objects = {o.name.lower(): o for o in up.all_objects}
+        em = up.environment.expression_manager
+        values = {}
+        for name, value in state.items():
+            atom = parse_atom(name)
+            if atom.predicate not in fluents or any(a not in objects for a in atom.args):
+                raise InputError(f"unknown atom '{name}': not an atom of {self.task.name}")
+            values[fluents[atom.predicate](*(objects[a] for a in atom.args))] = em.TRUE() if value else em.FALSE()
+        return UPState(values, up)
+
+    def set_problem(self, domain: str | Path, problem: str | Path, *, sampler: Sampler | None = None) -> None:
+        """Switch to another problem: the estimator's `set_problem`, a new task and sampler.
+
+        Without `sampler`, the current one is rebuilt for the new task with the same class and
+        parameters and re-fitted with defaults (no data); samplers that need data must be
+        passed in, fitted and bound to the new task.
+        """
+        task = load_task(domain, problem)
+        if sampler is None:
+            old = self.sampler
+            params = old.get_params() if isinstance(old, Sampler) else {}
+            if not isinstance(old, Sampler) or old.requires_data or any(_is_sampler(v) for v in params.values()):
+                raise InputError(
+                    f"{type(old).__name__} cannot be rebuilt for a new problem without its training data: "
+                    "pass a fitted sampler for it via ce.set_problem(domain, problem, sampler=...)"
+                )
+            sampler = type(old)(task, **params)
+            if hasattr(old, "fitted_"):
+                sampler.fit()
+        elif not _is_sampler(sampler):
+            raise InputError(f"sampler must be an fss_sat sampler bound to a task, got {type(sampler).__name__}")
+        elif sampler.task.features != task.features:
+            raise InputError(f"sampler is bound to {sampler.task.name}, not to the new problem {task.name}")
+        pddl = (_s3e_arg(domain, task.domain_path), _s3e_arg(problem, task.problem_path))
+        if callable(getattr(self.estimator, "set_problem", None)):
+            self.estimator.set_problem(*pddl)
+        self._pddl = pddl
+        self._install(sampler)
+
+    def __repr__(self) -> str:
+        return f"ConstrainedEstimator({type(self.estimator).__name__}, {type(self.sampler).__name__} on {self.task.name})"
