@@ -7,7 +7,11 @@ metrics table, then the relative changes against the raw estimator in the paper'
 cooc "by hundreds of percent"), with the per-seed spread of greedy's AUC change, and says
 which effects the synthetic setup reproduces.
 
-Run: python benchmarks/bench_replication.py [--seeds 0,1,2] [--frames 300] [--quick]
+With `--plan`, it also scores plan success (`fss_sat.evaluation.plan_success`): per frame, a
+pyperplan plan from the estimated state, executed from the true state, and prints plan success
+beside validity for each sampler.
+
+Run: python benchmarks/bench_replication.py [--seeds 0,1,2] [--frames 300] [--quick] [--plan]
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ PAPER_NN_CHANGE = {
     ("realrobot", "vlm-instruct"): 13.33,
 }
 NN_SAMPLERS = ("nn", "nn+greedy", "nn+maxsat", "nn+exact", "nn-constrained", "nn-constrained+maxsat")
+PLAN_SAMPLERS = ("threshold", "greedy", "maxsat", "exact", "nn", "nn+maxsat")
 SIM = {"tables": "simulated (tables)", "realrobot": "real robot (realrobot)"}
 
 
@@ -53,15 +58,23 @@ def main() -> None:
     ap.add_argument("--problems", default="tables/p03,realrobot/p03")
     ap.add_argument("--quick", action="store_true", help="1 seed, 100 frames")
     ap.add_argument("--no-nn", action="store_true", help="leave out the neural rows (no torch training)")
+    ap.add_argument("--plan", action="store_true", help="also score plan success (needs fss_sat[planning])")
+    ap.add_argument("--plan-frames", type=int, default=None, help="plan the first N test frames per seed")
+    ap.add_argument("--plan-timeout", type=float, default=10.0)
     args = ap.parse_args()
     seeds = (0,) if args.quick else tuple(int(s) for s in args.seeds.split(","))
     frames = 100 if args.quick else args.frames
     problems = resolve_problems([], args.problems.split(","), default_domains_dir())
     samplers = ("threshold", "greedy", "maxsat", "exact") + (() if args.no_nn else NN_SAMPLERS)
-    cfg = BenchConfig(problems=problems, samplers=samplers, seeds=seeds, frames=frames, train_frames=args.train_frames)
+    cfg = BenchConfig(
+        problems=problems, samplers=samplers, seeds=seeds, frames=frames, train_frames=args.train_frames,
+        plan=args.plan, plan_frames=args.plan_frames, plan_timeout=args.plan_timeout,
+    )
     report = run_bench(cfg)
     print(f"## Metrics (pooled over seeds {','.join(map(str, seeds))}, {frames} test frames each)\n")
     print(markdown_table(report))
+    if args.plan:
+        print_plan_table(report.rows, samplers)
 
     rows = {(r.domain, r.estimator, r.sampler): r for r in report.rows}
     # per-seed spread of greedy's AUC change (threshold and greedy are cheap to rerun)
@@ -138,6 +151,20 @@ def main() -> None:
         print(f"- the size of greedy's AUC change against the paper's: {verdict} (largest gap {worst:.2f} points);"
               " it depends on how many canceled atoms are true, i.e. on the estimator's error structure"
               " and on how well the training states cover the co-occurrences")
+
+
+def print_plan_table(rows, samplers) -> None:
+    """Plan success beside validity: one line per (environment, estimator, sampler)."""
+    print("## Plan success against validity\n")
+    print("| environment | estimator | sampler | validity | plan_found | plan_success | plan_timeouts |")
+    print("|---|---|---|---:|---:|---:|---:|")
+    for r in rows:
+        if r.sampler in samplers and r.sampler in PLAN_SAMPLERS:
+            print(
+                f"| {SIM.get(r.domain, r.domain)} | {r.estimator} | {r.sampler} | {r.validity:.3f} | "
+                f"{r.plan_found:.3f} | {r.plan_success:.3f} | {r.plan_timeouts} |"
+            )
+    print()
 
 
 if __name__ == "__main__":

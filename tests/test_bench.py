@@ -14,7 +14,9 @@ from fss_sat.evaluation.bench import ROW_KEYS, BenchConfig, resolve_problems, ru
 KEYS = (
     "domain", "problem", "estimator", "sampler", "micro_pr_auc", "micro_roc_auc", "validity",
     "validity_auc", "exact_match", "hamming_acc", "ll_gap", "ms_median", "ms_p95", "frames",
+    "plan_found", "plan_success", "plan_timeouts",
 )
+TABLE_KEYS = KEYS[:-3]  # the plan columns are printed only when a run plans (--plan)
 
 
 @functools.cache
@@ -89,7 +91,7 @@ def test_cli_quick_end_to_end(tmp_path):
     out, plots = tmp_path / "rows.json", tmp_path / "plots"
     r = run_cli("bench", "--quick", "--frames", "30", "--json", str(out), "--plots", str(plots))
     assert r.returncode == 0, r.stderr
-    assert r.stdout.startswith("| " + " | ".join(KEYS) + " | frames_per_s |")
+    assert r.stdout.startswith("| " + " | ".join(TABLE_KEYS) + " | frames_per_s |")
     assert "dead atoms excluded" in r.stdout and "BFS reachability" in r.stdout
     rows = json.loads(out.read_text())
     assert len(rows) == 2 * 2 * 4

@@ -52,6 +52,9 @@ def register(sub) -> None:
     p.add_argument("--dask", metavar="tcp://host:port", help="run the chunks on this Dask scheduler")
     p.add_argument("--n-jobs", type=int, default=None, help="joblib workers (default serial)")
     p.add_argument("--domains-dir", default=None, help="folder of domains (default ./domains or the repository's)")
+    p.add_argument("--plan", action="store_true", help="score plan success (plan from the estimate, run from the truth)")
+    p.add_argument("--plan-timeout", type=float, default=10.0, help="planner seconds per distinct state (default 10)")
+    p.add_argument("--plan-frames", type=int, default=None, help="plan the first N test frames per seed (default all)")
     p.set_defaults(func=run)
 
 
@@ -98,6 +101,9 @@ def config_from_args(args) -> BenchConfig:
         spec=spec,
         n_jobs=args.n_jobs,
         dask=args.dask,
+        plan=args.plan,
+        plan_timeout=args.plan_timeout,
+        plan_frames=args.plan_frames,
     )
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from fss_sat.errors import InputError, StateSpaceError
+from fss_sat.evaluation.plan_success import PlanScorer, make_planner
 
 if TYPE_CHECKING:  # pragma: no cover - numpy loads when the benchmark runs, not at `--help`
     import numpy as np
@@ -61,6 +62,9 @@ class BenchConfig:
     chunk: int = 100
     n_jobs: int | None = None
     dask: str | None = None
+    plan: bool = False  # score plan success (needs fss_sat[planning])
+    plan_timeout: float = 10.0  # planner seconds per distinct estimated state
+    plan_frames: int | None = None  # plan the first N test frames of each seed (None: all)
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,6 +85,9 @@ class BenchRow:
     ms_median: float
     ms_p95: float
     frames: int
+    plan_found: float = math.nan  # `fss_sat.evaluation.plan_success`; nan when not planned
+    plan_success: float = math.nan
+    plan_timeouts: int | None = None
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -223,12 +230,17 @@ def run_bench(
     for s in cfg.samplers:
         if s not in known:
             raise InputError(f"unknown sampler '{s}': choose from {', '.join(known)}")
+    if cfg.plan_frames is not None and cfg.plan_frames < 1:
+        raise InputError(f"plan frames must be at least 1, got {cfg.plan_frames}")
+    planner = make_planner(cfg.plan_timeout) if cfg.plan else None
     client = _connect(cfg.dask) if isinstance(cfg.dask, str) else None
     try:
-        return _run(cfg, spec, thresholds, client if client is not None else cfg.dask, progress, status, t_start)
+        return _run(cfg, spec, thresholds, client if client is not None else cfg.dask, progress, status, t_start, planner)
     finally:
         if client is not None:
             client.close()
+        if planner is not None:
+            planner.close()
 
 
 def _connect(address: str):
@@ -245,7 +257,7 @@ def _connect(address: str):
         raise InputError(f"cannot connect to the Dask scheduler at {address}: {exc}") from None
 
 
-def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: float) -> BenchReport:
+def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: float, planner=None) -> BenchReport:
     import numpy as np
 
     from fss_sat.evaluation import metrics as M
@@ -280,9 +292,10 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: fl
         samplers = [s for s in cfg.samplers if s not in skipped]
         ll_source = "exact"
         ff: list[float] = []
+        scorer = PlanScorer(task, planner) if planner is not None else None
         for est in cfg.estimators:
             model = _noise_model(est, task)
-            pooled: dict[str, dict[str, list]] = {s: {"Y": [], "S": [], "X": [], "T": [], "ms": [], "gap": []} for s in samplers}
+            pooled: dict[str, dict[str, list]] = {s: {"Y": [], "S": [], "X": [], "T": [], "ms": [], "gap": [], "plan": []} for s in samplers}
             work, meta = [], []
             for seed in cfg.seeds:
                 train = random_walk(task, cfg.train_frames, fail_prob=cfg.fail_prob, random_state=[seed, 0])
@@ -308,12 +321,17 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: fl
                 acc["T"].append(res.threshold_states)
                 acc["ms"].append(res.ms)
                 acc["gap"].append(opt - _ll(P, res.states))
+                k = cfg.plan_frames or len(Y_true)
+                acc["plan"].append((res.states[:k], Y_true[:k]))
             for name in samplers:
                 acc = pooled[name]
                 Y, S, X = np.concatenate(acc["Y"]), np.concatenate(acc["S"]), np.concatenate(acc["X"])
                 T = np.concatenate(acc["T"], axis=1)
                 curve = np.array([float(judge(T[k]).mean()) for k in range(T.shape[0])])
                 lat = M.Latency.from_ms(np.concatenate(acc["ms"]))
+                if scorer is not None and status is not None:
+                    status(f"{task.name} {model.name} {name}: planning")
+                plan = scorer.row_cells(acc["plan"]) if scorer is not None else {}
                 row = BenchRow(
                     domain=ref.domain,
                     problem=ref.problem,
@@ -329,6 +347,7 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: fl
                     ms_median=lat.ms_median,
                     ms_p95=lat.ms_p95,
                     frames=int(Y.shape[0]),
+                    **plan,
                 )
                 results.append(BenchResult(row, Y[:, keep], S[:, keep], curve, lat.frames_per_s))
         notes.append(

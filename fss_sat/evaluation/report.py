@@ -21,14 +21,22 @@ def _fmt(v: Any, digits: int = 3) -> str:
     return str(v)
 
 
+PLAN_KEYS = ("plan_found", "plan_success", "plan_timeouts")
+
+
 def markdown_table(report: BenchReport) -> str:
-    """The rows as a markdown table (the JSON keys plus frames per second), then one note line per problem."""
-    head = "| " + " | ".join(ROW_KEYS) + " | frames_per_s |"
-    align = "|" + "|".join("---" if k in ("domain", "problem", "estimator", "sampler") else "---:" for k in ROW_KEYS) + "|---:|"
+    """The rows as a markdown table (the JSON keys plus frames per second), then one note line per problem.
+
+    The plan columns appear only when the run scored plan success.
+    """
+    planned = any(r.plan_timeouts is not None for r in report.rows)
+    keys = [k for k in ROW_KEYS if planned or k not in PLAN_KEYS]
+    head = "| " + " | ".join(keys) + " | frames_per_s |"
+    align = "|" + "|".join("---" if k in ("domain", "problem", "estimator", "sampler") else "---:" for k in keys) + "|---:|"
     lines = [head, align]
     for res in report.results:
         r = res.row
-        cells = [_fmt(getattr(r, k), 2 if k.startswith("ms_") else 3) for k in ROW_KEYS]
+        cells = [_fmt(getattr(r, k), 2 if k.startswith("ms_") else 3) for k in keys]
         lines.append("| " + " | ".join(cells) + f" | {res.frames_per_s:.0f} |")
     lines.append("")
     for n in report.notes:
