@@ -12,18 +12,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("s3e")
-pytest.importorskip("unified_planning")
+# s3e[pddl] 0.5.0 is a test dependency (the dev extra): these imports fail loudly without it
+from conftest import problem_paths, space, task
+from offline_vlm import OfflineVLM, scene
+from s3e import CalibrationExample, CalibrationSet, PlattCalibrator, SemanticStateEstimator
+from s3e.pddl import ground_predicates, parse_domain_problem
 
-from conftest import problem_paths, space, task  # noqa: E402
-from offline_vlm import OfflineVLM, scene  # noqa: E402
-from s3e import CalibrationExample, CalibrationSet, PlattCalibrator, SemanticStateEstimator  # noqa: E402
-from s3e.pddl import ground_predicates, parse_domain_problem  # noqa: E402
-
-from fss_sat import InputError  # noqa: E402
-from fss_sat.adapters import ConstrainedEstimate, ConstrainedEstimator  # noqa: E402
-from fss_sat.features import state_to_dict  # noqa: E402
-from fss_sat.samplers import (  # noqa: E402
+from fss_sat import InputError
+from fss_sat.adapters import ConstrainedEstimate, ConstrainedEstimator
+from fss_sat.features import state_to_dict
+from fss_sat.samplers import (
     CompiledSampler, ExactSampler, GreedyCoocSampler, MaxSatSampler, Sampler, ThresholdSampler,
 )
 
@@ -324,3 +322,26 @@ def test_clear_errors_for_what_cannot_be_wrapped():
     with pytest.raises(InputError, match="fss_sat sampler"):
         ConstrainedEstimator(est, sampler="maxsat")
     assert ConstrainedEstimator(est).engine is est.engine  # other attributes are the estimator's
+
+
+# ------------------------------------------------------------------------- estimate in, plan out
+@pytest.mark.parametrize("domain,problem", [("tables", "p02"), ("hanoi", "p03")])
+def test_s3e_state_in_plan_out_valid_from_the_true_state(domain, problem):
+    from test_planning import validator_says
+
+    from fss_sat.planning import Planner, execute
+
+    t = task(domain, problem)
+    M = space(domain, problem).bit_matrix()
+    with Planner(timeout=60.0) as planner:
+        for k in (1, 5):
+            est, vlm = s3e_for(domain, problem, k=k, noise=0.5)
+            true_bits = M[k % len(M)]
+            state = ConstrainedEstimator(est)(scene(k))
+            assert est.to_up_state(state) is not None
+            bits = np.array([state[f] for f in t.features])
+            np.testing.assert_array_equal(bits, true_bits)  # low noise: the valid state is the truth
+            out = planner.plan_state(t, state)
+            assert out.status == "found", out.message
+            assert execute(t, true_bits, out.plan)
+            assert validator_says(t, true_bits, out.plan)  # unified-planning agrees, on the original PDDL

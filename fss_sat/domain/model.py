@@ -51,19 +51,48 @@ class LiftedLiteral:
 
 
 @dataclass(frozen=True, slots=True)
+class LiftedEffect:
+    """A quantified and/or conditional effect: for every binding of `params` (forall) under
+    which `condition` holds in the state before the action, add `add` and delete `delete`."""
+
+    params: tuple[tuple[str, tuple[str, ...]], ...]  # universally quantified variables, () for none
+    condition: tuple[LiftedLiteral, ...]  # a conjunction, () for always
+    add: tuple[LiftedAtom, ...]
+    delete: tuple[LiftedAtom, ...]
+
+
+@dataclass(frozen=True, slots=True)
 class ActionSchema:
-    """A lifted STRIPS action: conjunctive precondition, add and delete lists."""
+    """A lifted action in normal form: conjunctive precondition, simple add and delete lists,
+    and the effects that are quantified or conditional (`cond_effects`, ADL)."""
 
     name: str
     params: tuple[tuple[str, tuple[str, ...]], ...]
     precondition: tuple[LiftedLiteral, ...]
     add: tuple[LiftedAtom, ...]
     delete: tuple[LiftedAtom, ...]
+    cond_effects: tuple[LiftedEffect, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class GroundEffect:
+    """A conditional effect of a ground action: when `pos` hold and `neg` do not in the state
+    before the action, add `add` and delete `delete`."""
+
+    pos: tuple[int, ...]
+    neg: tuple[int, ...]
+    add: tuple[int, ...]
+    delete: tuple[int, ...]
 
 
 @dataclass(frozen=True, slots=True)
 class GroundAction:
-    """A ground action over feature indices. Delete excludes atoms it also adds (add wins)."""
+    """A ground action over feature indices. Delete excludes atoms it also adds (add wins).
+
+    `cond` holds the conditional effects (ADL `when`, after grounding `forall`); their
+    conditions are read in the state before the action, and every add of the action (simple
+    or conditional) wins over every delete, as in PDDL.
+    """
 
     name: str
     args: tuple[str, ...]
@@ -71,6 +100,7 @@ class GroundAction:
     pre_neg: tuple[int, ...]
     add: tuple[int, ...]
     delete: tuple[int, ...]
+    cond: tuple[GroundEffect, ...] = ()
 
     def __str__(self) -> str:
         return f"{self.name}({','.join(self.args)})"
@@ -172,9 +202,16 @@ class Task:
         return tuple(a for a in self.actions if b[list(a.pre_pos)].all() and not b[list(a.pre_neg)].any())
 
     def apply(self, bits: np.ndarray, action: GroundAction) -> np.ndarray:
-        out = np.array(bits, dtype=bool, copy=True)
+        """The successor state: deletes, then adds (conditional effects read `bits`)."""
+        before = np.asarray(bits, dtype=bool)
+        out = np.array(before, dtype=bool, copy=True)
+        fired = [e for e in action.cond if before[list(e.pos)].all() and not before[list(e.neg)].any()]
         out[list(action.delete)] = False
+        for e in fired:
+            out[list(e.delete)] = False
         out[list(action.add)] = True
+        for e in fired:
+            out[list(e.add)] = True
         return out
 
     def state_bits(self, state: Mapping[str, Any] | Sequence[bool] | np.ndarray) -> np.ndarray:
