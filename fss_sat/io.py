@@ -279,9 +279,16 @@ def write_probabilities(task: Task, P: np.ndarray, path: str | Path | None = Non
 
 
 def read_actions(task: Task, path: str | Path, n_frames: int | None = None) -> list[int | None]:
-    """Read an actions file: line i is the ground action tried before frame i, or `-`."""
+    """Read an actions file: line i is the ground action tried before frame i, or `-`.
+
+    A name gives the index of its first copy (`Task.canonical`; copies of an action with a
+    disjunctive precondition share the name), which `fss_sat.temporal` resolves to the copy
+    applicable in the state it acts on; names match case- and space-insensitively.
+    """
     text = _open_text(path, "actions")
-    names = {str(a): k for k, a in enumerate(task.actions)}
+    names: dict[str, int] = {}
+    for k, a in enumerate(task.actions):
+        names.setdefault(str(a), task.canonical[k])
     out: list[int | None] = []
     for n, line in enumerate(text.splitlines(), start=1):
         s = line.strip().replace(" ", "").lower()

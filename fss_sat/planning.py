@@ -236,8 +236,10 @@ def plan(task: Task, state: State, *, timeout: float = 30.0) -> list[str] | None
 def execute(task: Task, true_state: State, plan: Sequence[str] | None) -> bool:
     """Whether `plan` reaches the goal when run from `true_state` with the task's ground actions.
 
-    A step that is no ground action of the task, or whose precondition fails, gives False, and
-    so does `plan=None`. A malformed state or a step that is not a string raises `InputError`.
+    Each step runs the copy of its ground action whose precondition holds (`Task.applicable_copy`)
+    with `Task.apply` (conditional effects fire on the state before the step). A step that is
+    no ground action of the task, or none of whose copies is applicable, gives False, and so
+    does `plan=None`. A malformed state or a step that is not a string raises `InputError`.
     """
     bits = task.state_bits(true_state).copy()
     if plan is None:
@@ -249,26 +251,15 @@ def execute(task: Task, true_state: State, plan: Sequence[str] | None) -> bool:
         if not isinstance(step, str):
             raise InputError(f"plan step {i}: expected a string like 'pick-up(a,b)', got {type(step).__name__}")
         steps.append(step.replace(" ", "").lower())
-    actions = _actions_by_name(task)
     for key in steps:
-        action = actions.get(key)
-        if action is None or not bits[list(action.pre_pos)].all() or bits[list(action.pre_neg)].any():
+        try:
+            action = task.applicable_copy(bits, key)  # the copy whose precondition holds, if any
+        except InputError:  # no ground action of the task
             return False
-        bits[list(action.delete)] = False
-        bits[list(action.add)] = True
+        if action is None:
+            return False
+        bits = task.apply(bits, action)  # conditional effects read the state before the step
     return task.goal_satisfied(bits)
-
-
-_ACTIONS: weakref.WeakKeyDictionary[Any, dict[str, Any]] = weakref.WeakKeyDictionary()
-_ACTIONS_LOCK = threading.Lock()
-
-
-def _actions_by_name(task: Task) -> dict[str, Any]:
-    with _ACTIONS_LOCK:
-        table = _ACTIONS.get(task)
-        if table is None:
-            table = _ACTIONS[task] = {str(a): a for a in task.actions}
-        return table
 
 
 def plan_success(

@@ -1,8 +1,10 @@
 """Reachable states by breadth-first search, stored as packed bits.
 
 BFS runs layer by layer and vectorised over the frontier: every ground action is tested
-against all frontier states at once on 64-bit words. States are deduplicated by their
-packed bytes, so the order is deterministic: BFS layers, and within a layer by bytes.
+against all frontier states at once on 64-bit words, and so is every conditional effect
+(`GroundEffect`) of an applicable action, against the states it applies to. States are
+deduplicated by their packed bytes, so the order is deterministic: BFS layers, and within a
+layer by bytes.
 """
 
 from __future__ import annotations
@@ -53,19 +55,46 @@ class _ActionMasks:
     neg: np.ndarray
     add: np.ndarray
     keep: np.ndarray  # ~delete
+    eff_ptr: np.ndarray  # conditional effects of action a: rows eff_ptr[a]:eff_ptr[a + 1] below
+    eff_pos: np.ndarray
+    eff_neg: np.ndarray
+    eff_add: np.ndarray
+    eff_del: np.ndarray
+
+    def successors(self, a: int, rows: np.ndarray) -> np.ndarray:
+        """Action `a` applied to packed `rows` where it is applicable: conditions read in
+        `rows`, then every delete, then every add (adds win), as `Task.apply`."""
+        lo, hi = int(self.eff_ptr[a]), int(self.eff_ptr[a + 1])
+        if lo == hi:
+            return (rows & self.keep[a]) | self.add[a]
+        dele = np.repeat(~self.keep[a][None, :], rows.shape[0], axis=0)
+        add = np.repeat(self.add[a][None, :], rows.shape[0], axis=0)
+        for e in range(lo, hi):
+            fired = np.all((rows & self.eff_pos[e]) == self.eff_pos[e], axis=1) & np.all((rows & self.eff_neg[e]) == 0, axis=1)
+            if fired.any():
+                dele[fired] |= self.eff_del[e]
+                add[fired] |= self.eff_add[e]
+        return (rows & ~dele) | add
 
 
 def _action_masks(task: Task, n_words: int) -> _ActionMasks:
     A = len(task.actions)
     F = task.n_features
 
-    def mask(field: str) -> np.ndarray:
-        m = np.zeros((A, F), dtype=bool)
-        for i, a in enumerate(task.actions):
+    def mask(items, field: str) -> np.ndarray:
+        m = np.zeros((len(items), F), dtype=bool)
+        for i, a in enumerate(items):
             m[i, list(getattr(a, field))] = True
         return pack_rows(m, n_words)
 
-    return _ActionMasks(mask("pre_pos"), mask("pre_neg"), mask("add"), ~mask("delete"))
+    effects = [e for a in task.actions for e in a.cond]
+    ptr = np.zeros(A + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum([len(a.cond) for a in task.actions], dtype=np.int64)
+    return _ActionMasks(
+        mask(task.actions, "pre_pos"), mask(task.actions, "pre_neg"), mask(task.actions, "add"),
+        ~mask(task.actions, "delete"), ptr, mask(effects, "pos"), mask(effects, "neg"), mask(effects, "add"),
+        mask(effects, "delete"),
+    )
 
 
 class StateSpace:
@@ -113,7 +142,7 @@ class StateSpace:
                     (frontier & masks.neg[a]) == 0, axis=1
                 )
                 if ok.any():
-                    succ.append((frontier[ok] & masks.keep[a]) | masks.add[a])
+                    succ.append(masks.successors(a, frontier[ok]))
             if not succ:
                 break
             cand = np.concatenate(succ)
@@ -198,7 +227,9 @@ class StateSpace:
     def successors(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """CSR successor lists over ground actions: `(indptr, target, action)`.
 
-        Row s lists every action applicable in state s (in action order) and the state it leads to.
+        Row s lists every action applicable in state s (in action order) and the state it leads
+        to. A copy of a ground action (see `GroundAction`) is listed under `task.canonical`, the
+        index of its first copy; copies are mutually exclusive, so each name appears once.
         """
         masks = _action_masks(self.task, self._n_words)
         S = len(self)
@@ -210,14 +241,14 @@ class StateSpace:
             idx = np.flatnonzero(ok)
             if not idx.size:
                 continue
-            nxt = (self.words[idx] & masks.keep[a]) | masks.add[a]
+            nxt = masks.successors(a, self.words[idx])
             keys = _keys(nxt)
             pos = np.minimum(np.searchsorted(self._sorted_keys, keys), S - 1)
             if not np.all(self._sorted_keys[pos] == keys):  # pragma: no cover - closed under actions by BFS
                 raise StateSpaceError("state space is not closed under its actions")
             src_all.append(idx)
             dst_all.append(self._order[pos])
-            act_all.append(np.full(idx.size, a, dtype=np.int64))
+            act_all.append(np.full(idx.size, self.task.canonical[a], dtype=np.int64))
         if not src_all:
             return np.zeros(S + 1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
         src = np.concatenate(src_all)

@@ -4,9 +4,6 @@
 from __future__ import annotations
 
 import re
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 from pysat.solvers import Solver
@@ -138,37 +135,7 @@ def test_checked_in_encodings_are_current(domain, problem):
     )
 
 
-def _fd_groups(dpath: str, ppath: str, tmp: Path) -> list[list[str]]:
-    sas = tmp / "out.sas"
-    r = subprocess.run(
-        [sys.executable, "-m", "fast_downward.translate", dpath, ppath, "--sas-file", str(sas)],
-        capture_output=True, text=True, cwd=tmp, timeout=300,
-    )
-    assert r.returncode == 0, r.stderr[-2000:]
-    text = sas.read_text().splitlines()
-    variables: list[list[str | None]] = []
-    groups: list[list[str]] = []
-    i = 0
-    norm = lambda v: v[5:].replace(", ", ",") if v.startswith("Atom ") else None  # noqa: E731
-    while i < len(text):
-        if text[i] == "begin_variable":
-            n = int(text[i + 3])
-            vals = [norm(v) for v in text[i + 4 : i + 4 + n]]
-            variables.append(vals)
-            groups.append([v for v in vals if v])
-            i += 4 + n
-        elif text[i] == "begin_mutex_group":
-            n = int(text[i + 1])
-            g = []
-            for line in text[i + 2 : i + 2 + n]:
-                var, val = map(int, line.split())
-                if variables[var][val]:
-                    g.append(variables[var][val])
-            groups.append(g)
-            i += 2 + n
-        else:
-            i += 1
-    return groups
+from fd_oracle import _fd_groups  # noqa: E402  (FD translate -> mutex groups, shared with test_ipc_collection)
 
 
 FD_PROBLEMS = [

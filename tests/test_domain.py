@@ -138,15 +138,31 @@ def test_missing_file_raises_input_error():
 @pytest.mark.parametrize(
     "name,pattern",
     [
-        ("unsupported_when.pddl", r"unsupported_when\.pddl:\d+:\d+: action 'push': unsupported effect conditional effect \(when\)"),
-        ("unsupported_forall.pddl", r"unsupported_forall\.pddl:\d+:\d+: action 'clean': unsupported precondition universal quantifier \(forall\)"),
         ("unsupported_numeric.pddl", r"unsupported_numeric\.pddl:\d+:\d+: numeric fluents \(:functions\) are not supported"),
-        ("unsupported_or.pddl", r"unsupported_or\.pddl:\d+:\d+: action 'go': unsupported precondition disjunction \(or\)"),
     ],
 )
 def test_unsupported_constructs_are_named(name, pattern):
     with pytest.raises(PddlError, match=pattern):
         load_task(DATA / name, DATA / "unsupported_problem.pddl")
+
+
+@pytest.mark.parametrize(
+    "name,actions,n_states",
+    [
+        # (when (dirty ?x) (clean ?x)): `dirty` is static, so push(a) adds clean(a) unconditionally
+        ("unsupported_when.pddl", ["push(a)"], 2),
+        # (forall (?y) (dirty ?y)) fails on b: the action never applies
+        ("unsupported_forall.pddl", [], 1),
+        # (or (dirty ?x) (clean ?x)): go(a) by the static disjunct, go(b) only once clean(b) holds
+        ("unsupported_or.pddl", ["go(a)", "go(b)"], 2),
+    ],
+)
+def test_adl_constructs_once_refused_now_load(name, actions, n_states):
+    from fss_sat import StateSpace
+
+    t = load_task(DATA / name, DATA / "unsupported_problem.pddl")
+    assert [str(a) for a in t.actions] == actions
+    assert StateSpace.build(t).n_states == n_states
 
 
 def test_unknown_atom_names_the_atom():

@@ -68,7 +68,7 @@ def test_a_failed_parse_leaves_no_state_behind(tmp_path):
     )
     d, p = _write(tmp_path, broken)
     with pytest.raises(PddlError, match=r"domain\.pddl:\d+:\d+: invalid domain: .*typing"):
-        load_task(d, p)
+        load_task(d, p, strict=True)  # leniently, the missing :typing flag is only a warning
     assert load_task("blocksworld", "p03").n_features == 19
 
 

@@ -202,3 +202,33 @@ def test_trajectory_save_load_round_trip(tmp_path):
     (tmp_path / "bad.txt").write_text("\n".join(lines) + "\n")
     with pytest.raises(InputError, match="before frame 1 is not applicable"):
         load_trajectory(t, tmp_path / "s.csv", actions_path=tmp_path / "bad.txt")
+
+
+def test_grasp_ambiguity_uses_the_effects_that_fire():
+    """ADL briefcase: `move` adds `at(p,to)` only for the portables inside (a conditional
+    effect). Oracle: Task.apply on the state before the (possibly failed) move, whose changes
+    are exactly its effects in this domain (added atoms were false, deleted ones true)."""
+    from fss_sat import load_task
+    from conftest import DATA
+
+    t = load_task(str(DATA / "adl" / "briefcase.pddl"), str(DATA / "adl" / "briefcase_p1.pddl"))
+    w = random_walk(t, 300, fail_prob=0.3, random_state=2)
+    part = GraspAmbiguity(predicates=("at",), prob=1.0, old_logit=7.0, new_logit=-7.0)
+    z = np.where(w.states, 3.0, -3.0)
+    out = part.apply(z, EstimatorContext(t, w.states, w.actions, w.failed, (), 0), np.random.default_rng(0))
+    want = z.copy()
+    hit = 0
+    for k in range(1, len(w.actions)):
+        prev = w.states[k - 1]
+        nxt = t.apply(prev, t.actions[w.actions[k]])
+        added, gone = np.flatnonzero(nxt & ~prev), np.flatnonzero(prev & ~nxt)
+        held = [i for i in added if t.atoms[i].predicate == "at"]
+        if not held:
+            continue
+        hit += 1
+        items = {a for i in held for a in t.atoms[i].args}
+        for i in gone:
+            want[k, i] = 7.0 if items & set(t.atoms[i].args) else -7.0
+        want[k, added] = -7.0
+    assert hit >= 10 and any(w.failed[k] for k in range(len(w.actions)) if not np.array_equal(out[k], z[k]))
+    assert np.array_equal(out, want)

@@ -7,7 +7,6 @@ import itertools
 import random
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -176,14 +175,12 @@ def test_invariant_value_types():
     assert len(ground_groups(t, [inv])) == 3
 
 
-def test_blocksworld_30_is_fast(tmp_path):
+def test_blocksworld_30_groups(tmp_path):
+    # speed is measured in benchmarks/bench_compile.py, not here
     (tmp_path / "p.pddl").write_text(blocksworld_problem(30))
     t = load_task(problem_paths("blocksworld", "p02")[0], tmp_path / "p.pddl")
-    start = time.perf_counter()
     groups = invariant_constraints(t)
-    elapsed = time.perf_counter() - start
     assert len(groups) == 61 and all(c.kind == "exactly_one" for c in groups)
-    assert elapsed < 1.0, f"invariant_constraints took {elapsed:.2f}s on 30 blocks"
 
 
 # ---------------------------------------------------------------- hand-made edge cases
@@ -373,8 +370,9 @@ def test_candidate_cap_bounds_the_search():
 # ---------------------------------------------------------------- random domains (BFS oracle)
 
 
-def _random_task(rng: random.Random, tmp: Path):
-    """A small random STRIPS task with types, constants, (in)equalities and negative literals."""
+def _random_task(rng: random.Random, tmp: Path, adl: bool = False):
+    """A small random STRIPS task with types, constants, (in)equalities and negative literals;
+    with `adl`, actions also get conditional effects, quantified or not."""
     hier = rng.random() < 0.4
     types = ["ta", "tb", "tc"] if hier else (["ta", "tb"] if rng.random() < 0.5 else ["ta"])
 
@@ -407,6 +405,20 @@ def _random_task(rng: random.Random, tmp: Path):
         eff = [a for a in (atom() for _ in range(rng.randint(1, 2))) if a]
         eff += [f"(not {a})" for a in (atom() for _ in range(rng.randint(0, 2))) if a]
         eff += [f"(not {a})" for a in pre if not a.startswith("(not") and rng.random() < 0.5]
+        if adl and rng.random() < 0.7:
+            quantified = rng.random() < 0.6
+            outer = list(params)
+            if quantified:
+                wtype = rng.choice(types)
+                params.append(("?w", wtype))
+            cond = [a if rng.random() < 0.7 else f"(not {a})" for a in (atom() for _ in range(rng.randint(1, 2))) if a]
+            ceff = [a for a in (atom() for _ in range(rng.randint(1, 2))) if a]
+            ceff += [f"(not {a})" for a in (atom() for _ in range(rng.randint(0, 2))) if a]
+            ceff += [f"(not {a})" for a in cond if not a.startswith("(not") and rng.random() < 0.5]
+            params[:] = outer
+            if ceff:
+                when = f"(when (and {' '.join(cond)}) (and {' '.join(ceff)}))"
+                eff.append(f"(forall (?w - {wtype}) {when})" if quantified else when)
         if eff:
             ps = " ".join(f"{v} - {t}" for v, t in params)
             body = f":precondition (and {' '.join(pre)}) :effect (and {' '.join(eff)})"
@@ -416,7 +428,8 @@ def _random_task(rng: random.Random, tmp: Path):
     decl = "ta tb - tc tc" if hier else " ".join(types)
     cdecl = f"(:constants {' '.join(f'{k} - {t}' for k, t in consts.items())})" if consts else ""
     pdecl = " ".join("(" + " ".join([p, *(f"?a{j} - {t}" for j, t in enumerate(ts))]) + ")" for p, ts in preds)
-    domain = f"""(define (domain r) (:requirements :strips :typing :negative-preconditions :equality)
+    reqs = ":strips :typing :negative-preconditions :equality" + (" :conditional-effects" if adl else "")
+    domain = f"""(define (domain r) (:requirements {reqs})
       (:types {decl}) {cdecl} (:predicates {pdecl}) {' '.join(actions)})"""
     every = {**{o: t for t, os in objs.items() for o in os}, **consts}
     ground = [
@@ -522,3 +535,243 @@ def test_fast_downward_pairs_on_random_domains(tmp_path):
         dead = _dead(t, StateSpace.build(t, max_states=100_000).bit_matrix())
         missed = _uncovered(t, fd, dead)
         assert missed == [], f"{missed}\n{(tmp_path / 'domain.pddl').read_text()}"
+
+
+def test_random_adl_domains_are_sound(tmp_path):
+    """Conditional and quantified effects: BFS finds no violated group, and some groups are
+    over predicates that conditional effects add (so they are analysed, not just rejected)."""
+    rng = random.Random(2009)
+    checked = with_groups = touched = 0
+    while checked < 150:
+        t = _random_task(rng, tmp_path, adl=True)
+        if t is None:
+            continue
+        checked += 1
+        groups = invariant_constraints(t)
+        with_groups += bool(groups)
+        cond_adds = {a.predicate for s in t.schemas for e in s.cond_effects for a in e.add}
+        touched += any(t.atoms[t.index[a]].predicate in cond_adds for c in groups for a in c.atoms)
+        bad = _violations(t, StateSpace.build(t, max_states=100_000).bit_matrix(), groups)
+        assert bad == [], f"{bad}\n{(tmp_path / 'domain.pddl').read_text()}\n{(tmp_path / 'problem.pddl').read_text()}"
+    assert with_groups > 30 and touched > 10
+
+
+# ---------------------------------------------------------------- reachable parameter bindings
+
+
+def _naive_reachable(t) -> list[bool]:
+    """Relaxed reachability by plain iteration (the oracle for the counter-based fixpoint)."""
+    reached = set(t.init)
+    fired = [False] * len(t.actions)
+    changed = True
+    while changed:
+        changed = False
+        for k, a in enumerate(t.actions):
+            if not set(a.pre_pos) <= reached:
+                continue
+            fired[k] = True
+            new = set(a.add).union(*(e.add for e in a.cond if set(e.pos) <= reached))
+            if not new <= reached:
+                reached |= new
+                changed = True
+    return fired
+
+
+def _naive_bindings(t, name: str, n: int) -> tuple[list[set[str]], set[tuple[int, int]]]:
+    live = [a for a, ok in zip(t.actions, _naive_reachable(t)) if ok and a.name == name]
+    objects = [{a.args[j] for a in live} for j in range(n)]
+    distinct = {(i, j) for i in range(n) for j in range(i + 1, n) if all(a.args[i] != a.args[j] for a in live)}
+    return objects, distinct
+
+
+TOUCH = """(define (domain touch)
+  (:requirements :strips :typing)
+  (:types thing)
+  (:predicates (p ?x - thing) (q ?x - thing) (r ?x - thing ?y - thing))
+  (:action touch :parameters (?x ?y - thing)
+    :precondition (and (p ?x) (q ?y))
+    :effect (and (r ?x ?y) (not (p ?x))))
+  (:action untouch :parameters (?x ?y - thing)
+    :precondition (r ?x ?y)
+    :effect (and (p ?x) (not (r ?x ?y)) (not (q ?y)))))
+"""
+
+
+def test_parameter_bindings_match_a_naive_oracle(tmp_path):
+    """Objects per parameter and never-equal pairs agree with a brute-force computation, and
+    relaxed reachability prunes beyond the loader's static pruning: `touch(o1,o1)` is a ground
+    action, but `q(o1)` is never reachable, so `?x` and `?y` are never equal."""
+    from fss_sat.constraints.bindings import relaxed_reachable_actions, schema_bindings
+
+    touch = _load(tmp_path, TOUCH, """(define (problem touch-1) (:domain touch)
+      (:objects o1 o2 - thing) (:init (p o1) (q o2)) (:goal (and)))""")
+    assert "touch(o1,o1)" in {str(a) for a in touch.actions}
+    b = schema_bindings(touch)["touch"]
+    assert b.objects == (("o1",), ("o2",)) and b.distinct == ((0, 1),) and b.count == 1
+
+    data = Path(__file__).resolve().parent / "data" / "invariants"
+    cases = [task(d, p) for d, p in [("blocksworld", "p03"), ("gripper", "p01"), ("hanoi", "p03")]]
+    cases += [load_task(data / f"{d}_domain.pddl", data / f"{d}_p01.pddl") for d in ("sokoban", "depot", "cart")]
+    for t in cases:
+        assert relaxed_reachable_actions(t).tolist() == _naive_reachable(t)
+        for s in t.schemas:
+            got = schema_bindings(t)[s.name]
+            objects, distinct = _naive_bindings(t, s.name, len(s.params))
+            assert [set(o) for o in got.objects] == objects and set(got.distinct) == distinct, (t.name, s.name)
+    sokoban = cases[3]
+    push = schema_bindings(sokoban)["push-to-nongoal"]  # ?p ?s ?ppos ?from ?to ?dir
+    assert {(2, 3), (2, 4), (3, 4)} <= set(push.distinct) and (0, 1) not in push.distinct
+    assert push.objects[0] == ("man",) and "man" in push.objects[1]  # the player may be the stone
+
+
+def test_static_preconditions_act_as_inequalities(tmp_path):
+    """`deal` with static `partner` and `pair` relations instead of inequalities: neither is
+    reflexive in the problem, so no ground action binds ?p1 = ?p2 or ?i1 = ?i2, and the
+    invariants are those of the explicit `(not (= ...))` version. `conjure` would add any
+    `has` atom, but its precondition `magic` is never relaxed reachable."""
+    domain = DEAL.format(extra="(partner ?p1 ?p2) (pair ?i1 ?i2)").replace(
+        "(free ?i - item))", "(free ?i - item) (partner ?a ?b - person) (pair ?a ?b - item) (magic))"
+    ).replace(
+        "  (:action give-back",
+        """  (:action conjure :parameters (?p - person ?i - item)
+    :precondition (magic) :effect (and (has ?p ?i) (not (magic))))
+  (:action give-back""",
+    )
+    problem = DEAL_PROBLEM.replace("(free y))", "(free y) (partner ann bob) (partner bob ann) (pair x y))")
+    t = _load(tmp_path, domain, problem)
+    assert {str(i) for i in synthesize(t)} == {"{has(?x,?y), empty(?x)}", "{has(?y,?x), free(?x)}"}
+    assert _violations(t, StateSpace.build(t).bit_matrix(), invariant_constraints(t)) == []
+    reflexive = _load(tmp_path, domain, problem.replace("(pair x y)", "(pair x y) (pair x x)"))
+    assert {str(i) for i in synthesize(reflexive)} == {"{has(?x,?y), empty(?x)}"}
+
+
+# ---------------------------------------------------------------- too heavy candidates are refined
+
+
+def test_too_heavy_candidates_are_refined():
+    """`unstack ?x ?x` adds holding(x) and clear(x): `{clear(?x), holding(?x)}` is too heavy.
+    Its refinement by `on(?y,?x)` makes that binding need on(x,x) and clear(x), two true atoms
+    of one instance, so `{on(?y,?x), clear(?x), holding(?x)}` survives. The blocksworld variant
+    in tests/data/invariants reaches it only through that refinement."""
+    from fss_sat.constraints.balance import Checker
+    from fss_sat.constraints.normal_schemas import normalise
+
+    data = Path(__file__).resolve().parent / "data" / "invariants"
+    t = load_task(data / "blocks_heavy_domain.pddl", data / "blocks_heavy_p01.pddl")
+    obj_bit = {o: 1 << i for i, o in enumerate(t.objects)}
+    unstack = normalise(t, next(s for s in t.schemas if s.name == "unstack"), obj_bit)
+    heavy = Invariant(("?x",), (InvariantPart("clear", (0,)), InvariantPart("holding", (0,))))
+    fail = Checker(heavy).too_heavy(unstack)
+    assert fail is not None and fail.kind == "heavy" and ("on", (0, 0)) in fail.sources
+    refined = Invariant(("?x",), (InvariantPart("on", (COUNTED, 0)), *heavy.parts))
+    assert Checker(refined).too_heavy(unstack) is None and Checker(refined).unbalanced(unstack) is None
+    assert "{on(?y,?x), clear(?x), holding(?x)}" in {str(i) for i in synthesize(t)}
+
+
+def test_wide_schemas_are_decided_on_one_pattern(tmp_path):
+    """`wiggle` re-adds at(x,a) and at(x,b): distinct atoms of one instance unless a = b, which
+    the precondition forces. Deciding that by enumerating the partitions of its 12 terms would
+    take Bell(12) patterns (the old proof gave up past 9 classes and dropped `{at(?x,?y)}`);
+    the least consistent pattern merges a and b and settles it, even on declared types alone."""
+    from fss_sat.constraints.balance import Checker
+    from fss_sat.constraints.normal_schemas import normalise
+
+    labels = " ".join(f"?c{i}" for i in range(9))
+    domain = f"""(define (domain wide) (:requirements :strips :typing)
+      (:types thing loc label)
+      (:predicates (at ?x - thing ?l - loc) (tag ?c - label))
+      (:action move :parameters (?x - thing ?from ?to - loc)
+        :precondition (at ?x ?from) :effect (and (not (at ?x ?from)) (at ?x ?to)))
+      (:action wiggle :parameters (?x - thing ?a ?b - loc {labels} - label)
+        :precondition (and (at ?x ?a) (at ?x ?b) (tag ?c0)) :effect (and (at ?x ?a) (at ?x ?b))))"""
+    problem = """(define (problem wide-1) (:domain wide)
+      (:objects box - thing l1 l2 l3 - loc red - label) (:init (at box l1) (tag red)) (:goal (and)))"""
+    t = _load(tmp_path, domain, problem)
+    assert {str(i) for i in synthesize(t)} == {"{at(?x,?y)}"}
+    assert _violations(t, StateSpace.build(t).bit_matrix(), invariant_constraints(t)) == []
+    wiggle = normalise(t, t.schemas[1], {o: 1 << i for i, o in enumerate(t.objects)})
+    assert wiggle is not None and wiggle.n_terms == 12
+    position = Checker(Invariant(("?x",), (InvariantPart("at", (0, COUNTED)),)))
+    assert position.too_heavy(wiggle) is None and position.unbalanced(wiggle) is None
+
+
+# ---------------------------------------------------------------- conditional effects
+
+CART = """(define (domain cart)
+  (:requirements :typing :adl)
+  (:types loc pkg)
+  (:predicates (cart-at ?l - loc) (at ?p - pkg ?l - loc) (in ?p - pkg) (sticky ?p - pkg))
+  (:action load :parameters (?p - pkg ?l - loc)
+    :precondition (and (at ?p ?l) (cart-at ?l))
+    :effect (and (in ?p) (not (at ?p ?l))))
+  (:action move :parameters (?from ?to - loc)
+    :precondition (and (cart-at ?from) (not (= ?from ?to)))
+    :effect (and (cart-at ?to) (not (cart-at ?from))))
+  {extra})
+"""
+CART_PROBLEM = """(define (problem cart-1) (:domain cart)
+  (:objects l1 l2 - loc a b - pkg)
+  (:init (cart-at l1) (at a l1) (at b l2) (sticky b))
+  (:goal (and)))
+"""
+PLACE = "{at(?x,?y), in(?x)}"
+CART_CASES = {
+    # the add is balanced by the delete of the same effect, whose condition makes it true
+    "same-effect": ("""(:action dump :parameters (?l - loc) :precondition (cart-at ?l)
+        :effect (forall (?p - pkg) (when (in ?p) (and (at ?p ?l) (not (in ?p))))))""", True),
+    # no delete at all: a package can be in the cart and at a place
+    "no-delete": ("""(:action copy :parameters (?l - loc) :precondition (cart-at ?l)
+        :effect (forall (?p - pkg) (when (in ?p) (at ?p ?l))))""", False),
+    # the delete is another quantified effect, whose condition the add's condition implies
+    "other-effect": ("""(:action dump :parameters (?l - loc) :precondition (cart-at ?l)
+        :effect (and (forall (?p - pkg) (when (in ?p) (at ?p ?l)))
+                     (forall (?q - pkg) (when (in ?q) (not (in ?q))))))""", True),
+    # ... but not when its condition is stronger: a non-sticky package stays in the cart
+    "weaker-delete": ("""(:action dump :parameters (?l - loc) :precondition (cart-at ?l)
+        :effect (and (forall (?p - pkg) (when (in ?p) (at ?p ?l)))
+                     (forall (?q - pkg) (when (and (in ?q) (sticky ?q)) (not (in ?q))))))""", False),
+    # two bindings of one quantified effect add two atoms of one instance
+    "scatter": ("""(:action scatter :parameters (?p - pkg) :precondition (in ?p)
+        :effect (and (not (in ?p)) (forall (?l - loc) (at ?p ?l))))""", False),
+    # add wins: the delete that balances at(p,l) is undone by a conditional add
+    "add-wins": ("""(:action bounce :parameters (?p - pkg ?l - loc) :precondition (and (in ?p) (cart-at ?l))
+        :effect (and (at ?p ?l) (not (in ?p)) (when (sticky ?p) (in ?p))))""", False),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CART_CASES))
+def test_conditional_effects(case, tmp_path):
+    extra, holds = CART_CASES[case]
+    t = _load(tmp_path, CART.format(extra=extra), CART_PROBLEM)
+    assert any(s.cond_effects for s in t.schemas)
+    invs = {str(i) for i in synthesize(t)}
+    assert (PLACE in invs) == holds
+    bits = StateSpace.build(t).bit_matrix()
+    assert _violations(t, bits, invariant_constraints(t)) == []
+    # the oracle agrees: without the invariant, some state has a package in two places
+    overlaps = [(f"at({p},{l})", f"in({p})") for p in "ab" for l in ("l1", "l2")] + [(f"at({p},l1)", f"at({p},l2)") for p in "ab"]
+    twice = any(bits[:, [t.index[x], t.index[y]]].all(axis=1).any() for x, y in overlaps)
+    assert twice == (not holds)
+
+
+def test_conditional_deletes_and_exactly_one(tmp_path):
+    """`lose` conditionally deletes in(p) without adding anything: the package groups are only
+    at-most-one. `teleport` deletes the cart's position through a quantified conditional
+    delete whose binding must be matched to the precondition, and re-adds one: exactly one."""
+    extra = """(:action unload :parameters (?p - pkg ?l - loc) :precondition (and (in ?p) (cart-at ?l))
+        :effect (and (at ?p ?l) (not (in ?p))))
+      (:action lose :parameters (?l - loc) :precondition (cart-at ?l)
+        :effect (forall (?p - pkg) (when (in ?p) (not (in ?p)))))
+      (:action teleport :parameters (?from ?to - loc) :precondition (cart-at ?from)
+        :effect (and (cart-at ?to) (forall (?l - loc) (when (cart-at ?l) (not (cart-at ?l))))))"""
+    t = _load(tmp_path, CART.format(extra=extra), CART_PROBLEM)
+    assert {str(i) for i in synthesize(t)} == {"{cart-at(?x)}", PLACE}
+    kinds = {c.source: c.kind for c in invariant_constraints(t)}
+    assert kinds == {
+        "{cart-at(?x)}": "exactly_one",
+        f"{PLACE} for ?x=a": "at_most_one",
+        f"{PLACE} for ?x=b": "at_most_one",
+    }
+    bits = StateSpace.build(t).bit_matrix()
+    assert _violations(t, bits, invariant_constraints(t)) == []
+    assert not bits[:, [t.index["at(a,l1)"], t.index["at(a,l2)"], t.index["in(a)"]]].any(axis=1).all()

@@ -136,22 +136,25 @@ def test_state_errors_name_the_atom():
         t.with_init(np.full(t.n_features, 2))
 
 
-def test_a_goal_beyond_conjunctions_is_refused_with_the_reason():
-    # the `pddl` package refuses `or` in a problem without its requirement flag (issue 15 relaxes
-    # that), so the goal formula is built directly
+def test_a_disjunctive_goal_is_exact_and_an_ungrounded_quantifier_is_refused_with_the_reason():
     from dataclasses import replace
 
-    from pddl.logic import Predicate, constants
-    from pddl.logic.base import Or
+    from pddl.logic import Predicate, variables
+    from pddl.logic.base import ForallCondition
 
     from fss_sat.domain.goal import goal_of
 
-    t = load_task(DOMAIN, "(define (problem p) (:domain lamp) (:objects a) (:init) (:goal (on a)))")
-    (a,) = constants("a")
-    goal = goal_of(Or(Predicate("on", a), Predicate("wired", a)), {x: i for i, x in enumerate(t.atoms)}, t.static_atoms)
-    assert goal.unsupported.startswith("the goal uses Or")
-    with pytest.raises(InputError, match="<problem string>: the goal uses Or .* not a conjunction of literals"):
-        replace(t, goal=goal).goal_satisfied({"on(a)": True})
+    t = load_task(DOMAIN, "(define (problem p) (:domain lamp) (:requirements :disjunctive-preconditions) (:objects a b)"
+                          " (:init (wired a)) (:goal (or (on a) (and (on b) (wired b)) (imply (wired a) (not (on b))))))")
+    # (wired b) is static and false: the goal is on(a) or not on(b)
+    for on_a, on_b in [(False, False), (False, True), (True, False), (True, True)]:
+        assert t.goal_satisfied({"on(a)": on_a, "on(b)": on_b}) == (on_a or not on_b)
+    # goal_of reads the formula alone: a quantifier needs the objects (load_task grounds it)
+    (x,) = variables("x")
+    goal = goal_of(ForallCondition(Predicate("on", x), [x]), {a: i for i, a in enumerate(t.atoms)}, t.static_atoms)
+    assert goal.unsupported.startswith("the goal uses ForallCondition")
+    with pytest.raises(InputError, match="<problem string>: the goal uses ForallCondition .* grounding over the objects"):
+        replace(t, goal=goal).goal_satisfied({"on(a)": True, "on(b)": True})
 
 
 def test_static_goal_literals_are_decided_at_load():

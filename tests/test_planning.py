@@ -213,3 +213,78 @@ def test_import_is_cheap_and_exit_is_clean():
     )
     r = subprocess.run([sys.executable, "-W", "error", "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert (r.returncode, r.stdout.strip(), r.stderr) == (0, "6", "")
+
+
+# ---------------------------------------------------------------- ADL: conditional effects and copies
+
+
+def _adl(name):
+    from fss_sat import StateSpace, load_task
+
+    data = ROOT / "tests" / "data" / "adl"
+    t = load_task(str(data / f"{name}.pddl"), str(data / f"{name}_p1.pddl"))
+    return t, StateSpace.build(t, max_states=50_000)
+
+
+def _bfs_plans(sp, start: int, rng, n: int):
+    """A shortest plan from `start` to a goal state over the BFS successor lists (the oracle),
+    and `n` random paths of BFS edges: (steps, end state index)."""
+    t = sp.task
+    indptr, target, act = sp.successors()
+    parent = {start: None}
+    order = [start]
+    for s in order:
+        for e in range(indptr[s], indptr[s + 1]):
+            parent.setdefault(int(target[e]), (s, e))
+            if int(target[e]) not in order:
+                order.append(int(target[e]))
+    goal = next(s for s in order if t.goal_satisfied(sp.bits(s)))
+    steps, s = [], goal
+    while parent[s] is not None:
+        s, e = parent[s]
+        steps.append(str(t.actions[act[e]]))
+    walks = []
+    for _ in range(n):
+        s, path = start, []
+        for _ in range(int(rng.integers(1, 8))):
+            if indptr[s] == indptr[s + 1]:
+                break
+            e = int(rng.integers(indptr[s], indptr[s + 1]))
+            path.append(str(t.actions[act[e]]))
+            s = int(target[e])
+        walks.append((path, s))
+    return steps[::-1], walks
+
+
+@pytest.mark.parametrize("name", ["briefcase", "elevator", "rooms"])
+def test_execute_runs_conditional_effects_and_the_applicable_copy(name):
+    """pyperplan plans no ADL task, so plans come from BFS: the shortest plan to the goal
+    executes, its strict prefixes do not, and random BFS paths end where `execute` says."""
+    t, sp = _adl(name)
+    rng = np.random.default_rng(0)
+    for start in [0, *rng.choice(len(sp), size=5, replace=False).tolist()]:
+        bits = sp.bits(start)
+        steps, walks = _bfs_plans(sp, start, rng, 20)
+        assert execute(t, bits, steps)
+        assert not any(execute(t, bits, steps[:k]) for k in range(len(steps)))  # shortest: no prefix reaches it
+        for path, end in walks:
+            assert execute(t, bits, path) == t.goal_satisfied(sp.bits(end))
+    if name == "briefcase":  # the dictionary moves with the briefcase (a conditional effect)
+        packed = t.apply(t.init_bits(), t.action_by_name("put-in(dict,home)"))
+        assert not t.goal_satisfied(packed)
+        assert execute(t, packed, ["move(home,office)"])
+        assert not execute(t, packed, ["move(home,park)"])
+        assert execute(t, packed, ["move(home,park)", "move(park,office)"])  # dict travels twice
+    if name == "elevator":  # stop(f) has copies, and a plan needs a later one
+        steps = _bfs_plans(sp, 0, rng, 0)[0]
+        assert any(len(t.actions_by_name(s)) > 1 for s in steps)
+
+
+def test_execute_is_false_when_no_copy_of_a_step_applies():
+    t, sp = _adl("elevator")
+    init = t.init_bits()  # the lift is at f1
+    assert len(t.actions_by_name("stop(f2)")) > 1
+    assert t.applicable_copy(init, "stop(f2)") is None
+    assert not execute(t, init, ["stop(f2)"])
+    assert not execute(t, init, ["up(f1,f2)", "stop(f3)"])  # stop(f3) needs the lift at f3
+    assert not execute(t, init, ["stop(f9)"])  # no such ground action

@@ -3,7 +3,9 @@ exact Viterbi, streaming semantics, validity, bad input and the `sample --tempor
 
 from __future__ import annotations
 
+import functools
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -501,3 +503,91 @@ def test_cli_actions_without_temporal_exit_2(tmp_path):
     pcsv, acts = _write(tmp_path, t, P, ["-"] * 4)
     r = run_cli("sample", *problem_paths("tables", "p01"), "--probs", str(pcsv), "--actions", str(acts))
     assert r.returncode == 2 and r.stderr.strip() == "error: --actions needs --temporal"
+
+
+# ---------------------------------------------------------------- ADL: conditional effects and copies
+
+ADL = Path(__file__).resolve().parent / "data" / "adl"
+
+
+@functools.cache
+def adl_task(name: str):
+    from fss_sat import load_task
+
+    return load_task(str(ADL / f"{name}.pddl"), str(ADL / f"{name}_p1.pddl"))
+
+
+@functools.cache
+def adl_space(name: str):
+    from fss_sat import StateSpace
+
+    return StateSpace.build(adl_task(name), max_states=50_000)
+
+
+ADL_MODELS = {  # no reset: the window's valid states (hard clauses) may exceed the reachable ones
+    "fail": TransitionModel(p_success=0.8, p_reset=0.0),
+    "forbid": TransitionModel(p_success=0.7, p_reset=0.0, noop_weight=3.0, inapplicable="forbid"),
+}
+
+
+@pytest.mark.parametrize("known", [True, False])
+@pytest.mark.parametrize("mname", list(ADL_MODELS))
+@pytest.mark.parametrize("name", ["elevator", "rooms", "briefcase"])  # cond + copies, copies, cond
+def test_maxsat_window_equals_exact_viterbi_on_adl(name, mname, known):
+    """A window anchored on a reachable state, with no reset, stays reachable: its MAP must be
+    the exact chain's Viterbi path over the BFS states (whose successors come from Task.apply,
+    see test_adl), on the same integer weights."""
+    from fss_sat.temporal import ActionTables
+    from fss_sat.temporal.chain import _ExactChain
+
+    t, sp, model = adl_task(name), adl_space(name), ADL_MODELS[mname]
+    chain = _ExactChain(sp, model, "explanation")
+    m = TemporalSampler(t, model=model, method="maxsat", window=5).fit(space=sp)
+    n = 5
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        walk = random_walk(t, n + 1, fail_prob=0.3, random_state=rng)
+        z = np.where(walk.states, 1.5, -1.5) + rng.normal(0, 2.0, walk.states.shape)
+        Wi = m._int_weights(log_odds(1 / (1 + np.exp(-z[1:])), 0.5))
+        keys = list(walk.actions) if known else [None] * (n + 1)
+        Y = m._window.solve(Wi, keys[1:], walk.states[0]).states
+        E = np.full((n + 1, len(sp)), -np.inf)
+        E[0, sp.index_of(walk.states[0])] = 0.0  # the anchor
+        E[1:] = chain.obs(Wi / m.scale)
+        path, best = chain.viterbi(E, keys)
+        idx = sp.indices_of(Y)
+        assert (idx >= 0).all()
+        tab, full = ActionTables(t), np.vstack([walk.states[:1], Y])
+        score = sum(E[i + 1, idx[i]] for i in range(n)) + sum(
+            transition_log_prob(model, tab, full[i - 1], full[i], keys[i], math.log(len(sp))) for i in range(1, n + 1))
+        assert score == pytest.approx(best, abs=1e-6 * n)
+        assert np.array_equal(Y, sp.bit_matrix()[path[1:]])
+
+
+def test_read_actions_gives_the_canonical_copy_and_round_trips(tmp_path):
+    """Names of actions with copies (rooms: `switch-on(hall)` has three) read as their first
+    copy; a saved walk loads back with the same actions, and temporal estimates agree."""
+    from fss_sat.evaluation.trajectories import load_trajectory, save_trajectory
+    from fss_sat.io import read_actions
+
+    t = adl_task("rooms")
+    copies = [k for k, a in enumerate(t.actions) if str(a) == "switch-on(hall)"]
+    assert len(copies) == 3
+    path = tmp_path / "acts.txt"
+    path.write_text("-\nSwitch-On( hall )\nswitch-off(kitchen)\n")
+    assert read_actions(t, path) == [None, copies[0], t.canonical[t.actions.index(t.action_by_name("switch-off(kitchen)"))]]
+    for seed in range(4):
+        walk = random_walk(t, 12, fail_prob=0.2, random_state=seed)
+        save_trajectory(t, walk, tmp_path / "w.csv", actions_path=tmp_path / "w.txt")
+        back = load_trajectory(t, tmp_path / "w.csv", actions_path=tmp_path / "w.txt")
+        assert back.actions == walk.actions
+        assert np.array_equal(back.failed, walk.failed) and np.array_equal(back.states, walk.states)
+        for k, prev, nxt, failed in zip(walk.actions[1:], walk.states[:-1], walk.states[1:], walk.failed[1:]):
+            a = t.applicable_copy(prev, str(t.actions[k]))  # the oracle: Task.apply on the applicable copy
+            assert a is not None and np.array_equal(nxt, prev if failed else t.apply(prev, a))
+    used = {str(t.actions[k]) for s in range(4) for k in random_walk(t, 12, random_state=s).actions[1:] if k is not None}
+    assert any(len(t.actions_by_name(n)) > 1 for n in used)  # the walks do use actions with copies
+    P = 1 / (1 + np.exp(-np.where(walk.states, 1.0, -1.0)))
+    s = TemporalSampler(t, model=TransitionModel(p_reset=0.0)).fit(space=adl_space("rooms"))
+    names = read_actions(t, tmp_path / "w.txt")
+    assert np.array_equal(s.predict_sequence(P, names), s.predict_sequence(P, walk.action_names(t)))

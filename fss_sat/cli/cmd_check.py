@@ -17,7 +17,7 @@ def register(sub) -> None:
     p = sub.add_parser("check", help="lint the constraints: soundness, completeness, dead and constant atoms")
     add_task_args(p)
     p.add_argument("--states", metavar="OBSERVED.csv", help="observed ground-truth states (States CSV) to check")
-    p.add_argument("--rules", default=None, help="constraint rules (default: all sound ones)")
+    p.add_argument("--rules", default=None, help="constraint rules, a comma list of static,invariants,h2,cooc,cycles (default: all but the optional h2)")
     p.add_argument("--max-states", type=int, default=200_000, help="BFS cap (default %(default)s)")
     p.add_argument(
         "--model-cap",

@@ -6,7 +6,7 @@ import sys
 import time
 from pathlib import Path
 
-from fss_sat.cli.common import check_output_dir, check_output_path, console
+from fss_sat.cli.common import add_strict_arg, check_output_dir, check_output_path, console
 from fss_sat.constraints.base import ConstraintConfig
 from fss_sat.errors import InputError
 from fss_sat.shipped import domains_root
@@ -16,7 +16,7 @@ def register(sub) -> None:
     p = sub.add_parser("compile", help="compile a task's hard constraints to DIMACS WCNF")
     p.add_argument("domain", nargs="?", metavar="DOMAIN")
     p.add_argument("problem", nargs="?", metavar="PROBLEM")
-    p.add_argument("--rules", default=None, help="comma list of static,invariants,cooc,cycles (default: all)")
+    p.add_argument("--rules", default=None, help="comma list of static,invariants,h2,cooc,cycles (default: all but the optional h2)")
     p.add_argument("--cooc-states", metavar="STATES.csv", help="co-occurrence from these observed states")
     p.add_argument("--cycle-encoding", choices=("closure", "explicit"), default="closure")
     p.add_argument("--max-cycle-length", type=int, default=ConstraintConfig().max_cycle_length)
@@ -24,6 +24,7 @@ def register(sub) -> None:
     p.add_argument("--all", action="store_true", help="compile every problem under --domains-dir into --out-dir")
     p.add_argument("--domains-dir", default=None, help="folder of <name>/domain.pddl (default: the shipped domains)")
     p.add_argument("--out-dir", default="encodings", help="where --all writes <name>/pNN.wcnf (default: ./encodings)")
+    add_strict_arg(p)
     p.set_defaults(func=run)
 
 
@@ -44,7 +45,7 @@ def run(args) -> int:
     if not (args.domain and args.problem):
         raise InputError("compile needs DOMAIN PROBLEM (or --all)")
     check_output_path(args.output, "WCNF output")
-    task = load_task(args.domain, args.problem)
+    task = load_task(args.domain, args.problem, strict=args.strict)
     cooc = read_states(task, args.cooc_states) if args.cooc_states else None
     t0 = time.perf_counter()
     enc = compile_task(task, rules=rules, cooc_states=cooc, config=cfg)

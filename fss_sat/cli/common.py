@@ -14,12 +14,21 @@ if TYPE_CHECKING:  # pragma: no cover - `fss-sat --help` loads no numpy / PDDL p
 def add_task_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("domain", metavar="DOMAIN", help="PDDL domain file, or a shipped domain name (tables; see fss-sat domains)")
     p.add_argument("problem", metavar="PROBLEM", help="PDDL problem file, or a shipped problem name (p01)")
+    add_strict_arg(p)
+
+
+def add_strict_arg(p: argparse.ArgumentParser) -> None:
+    """`--strict`: refuse what loading otherwise accepts with a warning (see `load_task`)."""
+    p.add_argument(
+        "--strict", action="store_true",
+        help="refuse PDDL that loads with a warning: a construct without its :requirements flag, sections out of order",
+    )
 
 
 def task_from(args: argparse.Namespace) -> Task:
     from fss_sat.domain import load_task
 
-    return load_task(args.domain, args.problem)
+    return load_task(args.domain, args.problem, strict=getattr(args, "strict", False))
 
 
 def print_json(obj: object) -> None:

@@ -95,8 +95,13 @@ def find_cycle(edge_atoms: list[str]) -> list[str] | None:
 @dataclass(frozen=True, slots=True)
 class ConstraintConfig:
     """Limits for constraint derivation. `cycle_encoding` is `closure` (all lengths, auxiliary
-    transitive-closure variables) or `explicit` (clauses for cycles up to `max_cycle_length`)."""
+    transitive-closure variables) or `explicit` (clauses for cycles up to `max_cycle_length`).
+    The optional `h2` rule stops with `InputError` past `h2_max_seconds`, `h2_max_pairs` atom
+    pairs, or `h2_max_action_atoms` (action and conditional-effect rows x atoms)."""
 
     cycle_encoding: str = "closure"
     max_cycle_length: int = 4
     cooc_max_states: int = 200_000
+    h2_max_seconds: float = 60.0
+    h2_max_pairs: int = 5_000_000
+    h2_max_action_atoms: int = 50_000_000

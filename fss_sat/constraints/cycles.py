@@ -10,6 +10,12 @@ Detection is an induction over actions, checked per ground action with a SAT sol
 If every action passes, no reachable state has an R cycle: states are reached from an acyclic
 init by actions, each preserving acyclicity. A relation that fails any check is not declared
 acyclic, so the result is sound whenever the constraints it uses are sound.
+
+Conditional effects: an R edge a conditional effect adds counts as a possible add (so an
+action with two different possible R edges fails). The checks above are made once per way
+the single edge can be added, assuming the precondition and, for a conditional add, that
+effect's condition (when it does not hold, the edge is not added and nothing changes R). A
+conditional delete is relied on only when its condition is among those assumed literals.
 """
 
 from __future__ import annotations
@@ -50,31 +56,43 @@ def prove_acyclic(task: Task, pred: str, nodes: Sequence[str], sound: Sequence[C
     with Solver(name="m22", bootstrap_with=clauses) as solver:
         top = pool.top
         for act in task.actions:
-            adds = [task.atoms[i] for i in act.add if task.atoms[i].predicate == pred]
-            adds = [a for a in adds if a.args[0] in node_set and a.args[1] in node_set]
-            if not adds:
+            ways: dict[int, list[tuple[int, ...]]] = {}  # edge -> assumed condition literals per way to add it
+            for i in act.add:
+                ways.setdefault(i, []).append(())
+            for e in act.cond:
+                for i in e.add:
+                    ways.setdefault(i, []).append((*(p + 1 for p in e.pos), *(-(q + 1) for q in e.neg)))
+            edges = [i for i in ways if task.atoms[i].predicate == pred
+                     and task.atoms[i].args[0] in node_set and task.atoms[i].args[1] in node_set]
+            if not edges:
                 continue
-            if len(adds) > 1:
-                return f"action {act} adds {len(adds)} {pred} edges at once"
-            a, b = adds[0].args
+            if len(edges) > 1:
+                return f"action {act} may add {len(edges)} {pred} edges at once"
+            a, b = task.atoms[edges[0]].args
             pre = [i + 1 for i in act.pre_pos] + [-(i + 1) for i in act.pre_neg]
-            if a == b:
-                if solver.solve(assumptions=pre):
-                    return f"action {act} can add the self-loop {pred}({a},{a})"
-                continue
-            deleted = set(act.delete)
-            into_a = [idx[f"{pred}({z},{a})"] + 1 for z in nodes if f"{pred}({z},{a})" in idx]
-            out_b = [idx[f"{pred}({b},{w})"] + 1 for w in nodes if f"{pred}({b},{w})" in idx]
-            into_a = [v for v in into_a if v - 1 not in deleted]
-            out_b = [v for v in out_b if v - 1 not in deleted]
-            if not into_a or not out_b:
-                continue
-            s_in, s_out = top + 1, top + 2
-            top += 2
-            solver.add_clause([-s_in, *into_a])
-            solver.add_clause([-s_out, *out_b])
-            if solver.solve(assumptions=pre + [s_in, s_out]):
-                return f"action {act} may close a cycle through {pred}({a},{b})"
+            for cond in ways[edges[0]]:
+                assumed = pre + list(cond)
+                if a == b:
+                    if solver.solve(assumptions=assumed):
+                        return f"action {act} can add the self-loop {pred}({a},{a})"
+                    continue
+                held = set(assumed)
+                deleted = set(act.delete)
+                for e in act.cond:
+                    if all(p + 1 in held for p in e.pos) and all(-(q + 1) in held for q in e.neg):
+                        deleted.update(e.delete)
+                into_a = [idx[f"{pred}({z},{a})"] + 1 for z in nodes if f"{pred}({z},{a})" in idx]
+                out_b = [idx[f"{pred}({b},{w})"] + 1 for w in nodes if f"{pred}({b},{w})" in idx]
+                into_a = [v for v in into_a if v - 1 not in deleted]
+                out_b = [v for v in out_b if v - 1 not in deleted]
+                if not into_a or not out_b:
+                    continue
+                s_in, s_out = top + 1, top + 2
+                top += 2
+                solver.add_clause([-s_in, *into_a])
+                solver.add_clause([-s_out, *out_b])
+                if solver.solve(assumptions=assumed + [s_in, s_out]):
+                    return f"action {act} may close a cycle through {pred}({a},{b})"
     return None
 
 

@@ -1,9 +1,10 @@
 """Derive a task's constraints from its rule sources, in a fixed order.
 
 Rules: `static` (relaxed reachability), `invariants` (monotonicity invariant synthesis),
-`cooc` (pairwise co-occurrence mutexes from states: the reachable states by default, or
-observed states), `cycles` (acyclic relations, all cycle lengths). The default is every
-sound rule; `cooc` from observed states is only as sound as the observations.
+`h2` (h^2 mutexes, optional), `cooc` (pairwise co-occurrence mutexes from states: the
+reachable states by default, or observed states), `cycles` (acyclic relations, all cycle
+lengths). The default is `DEFAULT_RULES`, every rule but the optional `h2` (so the golden
+encodings stay as they are); `cooc` from observed states is only as sound as the observations.
 """
 
 from __future__ import annotations
@@ -17,13 +18,14 @@ from fss_sat.constraints.base import Constraint, ConstraintConfig
 from fss_sat.domain import Task
 from fss_sat.errors import InputError, StateSpaceError
 
-RULES = ("static", "invariants", "cooc", "cycles")
+RULES = ("static", "invariants", "h2", "cooc", "cycles")
+DEFAULT_RULES = ("static", "invariants", "cooc", "cycles")
 
 
 def parse_rules(text: str | Sequence[str] | None) -> tuple[str, ...]:
     """`"static,cycles"` or a sequence to a validated tuple in canonical rule order."""
     if text is None:
-        return RULES
+        return DEFAULT_RULES
     items = [r.strip() for r in (text.split(",") if isinstance(text, str) else text) if r.strip()]
     for r in items:
         if r not in RULES:
@@ -62,6 +64,10 @@ def derive_constraints(
         out.extend(static)
     if "invariants" in chosen:
         out.extend(invariants)
+    if "h2" in chosen:
+        from fss_sat.constraints.h2 import h2_constraints
+
+        out.extend(h2_constraints(task, cfg))
     if "cooc" in chosen:
         out.extend(_cooc(task, cooc_states, cfg, reachable))
     if "cycles" in chosen:

@@ -3,7 +3,8 @@
 A part is one predicate with its arguments mapped to invariant parameters, at most one of
 them `COUNTED` (free within an instance); an invariant is a set of parts sharing parameters.
 Synthesis lives in `fss_sat.constraints.invariants`, the balance proof in
-`fss_sat.constraints.balance`.
+`fss_sat.constraints.balance` (on schemas normalised by `fss_sat.constraints.normal_schemas`,
+restricted to the bindings `fss_sat.constraints.bindings` finds reachable).
 """
 
 from __future__ import annotations

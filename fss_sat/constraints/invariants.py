@@ -10,18 +10,21 @@ every reachable state.
 instance with at most one true initial atom keeps that property when every action schema is
 balanced for the candidate: it never adds two distinct atoms of one instance, and
 each add effect that lands in an instance either was already true (a positive precondition),
-comes with a delete of an atom of the same instance that the precondition makes true (so the
-instance's only true atom is the one removed), or the precondition denies every other atom of
-the instance. An unbalanced add effect refines the candidate with a part for one of the
-action's delete effects. Everything is checked on the lifted schemas, so the cost does not
-depend on the number of objects; only the initial-state check looks at ground atoms, and
-instances it finds overcrowded are recorded as exceptions rather than sinking the invariant.
+comes with a delete of an atom of the same instance that the precondition makes true and that
+surely happens with the add (so the instance's only true atom is the one removed), or the
+precondition denies every other atom of the instance. Conditional and quantified effects are
+handled as in Helmert's algorithm (see `fss_sat.constraints.balance`).
 
-The lifted checks quantify over all bindings of a schema. Only which terms are equal matters,
-so a binding is represented by a partition of the schema's terms (an *equality pattern*):
-success conditions survive merging classes, so the finest pattern decides balance unless it is
-inconsistent, and then the coarser patterns are enumerated (they are few: schemas are small;
-past `MAX_PATTERN_CLASSES` the check gives up and answers conservatively).
+A failing candidate is refined, not just dropped: an unbalanced add effect adds a part for one
+of the action's delete effects (Helmert's rule); a too heavy one adds a part for a positive
+precondition atom of the same instance, which can make the offending binding contradict the
+candidate (blocksworld's `{clear, holding}` is too heavy through `unstack ?x ?x`, its
+refinement `{on(?y,?x), clear, holding}` is not). Everything is checked on the lifted schemas,
+restricted to the parameter bindings that relaxed-reachable ground actions use
+(`fss_sat.constraints.bindings`); each check looks at one pattern of equal terms, and results
+are cached per schema and the candidate's parts that the schema mentions. Only the
+initial-state check looks at ground atoms; instances it finds overcrowded are recorded as
+exceptions rather than sinking the invariant.
 
 `ground_groups` turns invariants into `Constraint`s over features, marking a group
 `exactly_one` when its count starts at one and no action can bring it to zero.
@@ -34,10 +37,14 @@ from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import replace
 
-from fss_sat.constraints.balance import MAX_PATTERN_CLASSES, _Checker, _normalise, _Schema  # noqa: F401
+from fss_sat.constraints.balance import Checker, Failure
 from fss_sat.constraints.base import Constraint
+from fss_sat.constraints.bindings import schema_bindings
 from fss_sat.constraints.invariant_types import COUNTED, Invariant, InvariantPart, _var_name
-from fss_sat.domain import ActionSchema, LiftedAtom, Task
+from fss_sat.constraints.normal_schemas import Schema, normalise
+from fss_sat.domain import GroundAction, Task
+
+__all__ = ["COUNTED", "Invariant", "InvariantPart", "ground_groups", "invariant_constraints", "synthesize"]
 
 MAX_CANDIDATES = 100_000
 """Cap on the candidates the search may generate (Fast Downward uses the same default)."""
@@ -74,24 +81,22 @@ def _initial_candidates(task: Task, rank: dict[str, int]) -> list[Invariant]:
     return out
 
 
-def _refinements(
-    inv: Invariant, e: LiftedAtom, dels: Sequence[LiftedAtom], fluent: set[str]
-) -> Iterator[list[InvariantPart]]:
-    """Candidates adding a part for a deleted atom that covers the same instance as add `e`:
-    each parameter goes to a position holding the same term, the rest (at most one) counted."""
-    theta = inv.part(e.predicate).instance(e.args)  # type: ignore[union-attr]
-    k = len(theta)
-    for d in dels:
-        if d.predicate not in fluent or inv.part(d.predicate) is not None:
+def _new_parts(inv: Invariant, fail: Failure, fluent: set[str]) -> Iterator[InvariantPart]:
+    """Parts for the failure's source atoms that cover the failing instance: each parameter
+    goes to a position holding the same term class, the rest (at most one) counted."""
+    k = len(fail.theta)
+    have = set(inv.predicates)
+    for pred, args in dict.fromkeys(fail.sources):
+        if pred not in fluent or pred in have or not 0 <= len(args) - k <= 1:
             continue
-        choices = [[j for j, t in enumerate(d.args) if t == theta[i]] for i in range(k)]
+        choices = [[j for j, t in enumerate(args) if t == fail.theta[i]] for i in range(k)]
         for pick in itertools.product(*choices):
-            if len(set(pick)) != k or len(d.args) - k > 1:
+            if len(set(pick)) != k:
                 continue
-            args = [COUNTED] * len(d.args)
+            out = [COUNTED] * len(args)
             for i, j in enumerate(pick):
-                args[j] = i
-            yield [*inv.parts, InvariantPart(d.predicate, tuple(args))]
+                out[j] = i
+            yield InvariantPart(pred, tuple(out))
 
 
 def _overcrowded(task: Task, inv: Invariant) -> tuple[tuple[str, ...], ...]:
@@ -114,15 +119,16 @@ def synthesize(task: Task, *, max_candidates: int = MAX_CANDIDATES) -> tuple[Inv
     the initial state already overcrowds recorded in `excluded` (every other instance has at
     most one true atom in every reachable state).
 
-    Breadth-first over candidates in a fixed order; a candidate failing only because an add
-    effect is unbalanced spawns refinements. Trivial invariants (a single part without a
-    counted argument, whose instances are single atoms) are left out of the result, as are
-    invariants with every instance excluded.
+    Breadth-first over candidates in a fixed order; a candidate failing in a schema spawns
+    refinements. Trivial invariants (a single part without a counted argument, whose instances
+    are single atoms) are left out of the result, as are invariants with every instance excluded.
     """
     rank = {p.name: i for i, p in enumerate(task.predicates)}
     fluent = {p.name for p in task.predicates if p.fluent}
     obj_bit = {o: 1 << i for i, o in enumerate(task.objects)}
-    schemas = [(s, n) for s in task.schemas if (n := _normalise(task, s, obj_bit)) is not None]
+    bindings = schema_bindings(task)
+    schemas = [n for s in task.schemas if (n := normalise(task, s, obj_bit, bindings.get(s.name))) is not None]
+    balanced = _BalanceCache(schemas, fluent)
 
     queue: deque[Invariant] = deque()
     seen: set[Invariant] = set()
@@ -137,7 +143,7 @@ def synthesize(task: Task, *, max_candidates: int = MAX_CANDIDATES) -> tuple[Inv
     found: list[Invariant] = []
     while queue:
         inv = queue.popleft()
-        if not _balanced(inv, schemas, fluent, rank, enqueue):
+        if not balanced(inv, lambda parts: enqueue(_canonical(parts, rank))):
             continue
         if len(inv.parts) == 1 and inv.parts[0].counted is None:
             continue
@@ -155,28 +161,35 @@ def _has_sound_instance(task: Task, inv: Invariant, excluded: set[tuple[str, ...
     )
 
 
-def _balanced(
-    inv: Invariant,
-    schemas: Sequence[tuple[ActionSchema, _Schema]],
-    fluent: set[str],
-    rank: dict[str, int],
-    enqueue: Callable[[Invariant], None],
-) -> bool:
-    """Balance check in every schema; on the first unbalanced add effect, enqueue refinements."""
-    checker = _Checker(inv)
-    preds = set(inv.predicates)
-    for s, sch in schemas:
-        if not (sch.add_preds & preds):
-            continue
-        if checker.too_heavy(sch):
-            return False
-        e = checker.unbalanced_add(sch)
-        if e is not None:
-            lifted = s.add[sch.add.index(e)]
-            for parts in _refinements(inv, lifted, s.delete, fluent):
-                enqueue(_canonical(parts, rank))
-            return False
-    return True
+class _BalanceCache:
+    """Balance checks of candidates against every schema, cached per schema and the parts of
+    the candidate that the schema mentions (the check depends on nothing else, but whether
+    other parts exist), so refinements re-check only the schemas their new part touches."""
+
+    def __init__(self, schemas: Sequence[Schema], fluent: set[str]) -> None:
+        self.schemas = schemas
+        self.fluent = fluent
+        self.memo: dict[tuple[object, ...], tuple[InvariantPart, ...] | None] = {}
+
+    def __call__(self, inv: Invariant, refine: Callable[[list[InvariantPart]], None]) -> bool:
+        """Whether `inv` is balanced in every schema; at the first failure, refine it."""
+        preds = set(inv.predicates)
+        checker: Checker | None = None
+        for i, sch in enumerate(self.schemas):
+            if not sch.add_preds & preds:
+                continue
+            mentioned = tuple(p for p in inv.parts if p.predicate in sch.preds)
+            key = (i, mentioned, len(mentioned) < len(inv.parts), len(inv.parts) > 1)
+            if key not in self.memo:
+                checker = checker or Checker(inv)
+                fail = checker.too_heavy(sch) or checker.unbalanced(sch)
+                self.memo[key] = None if fail is None else tuple(_new_parts(inv, fail, self.fluent))
+            new = self.memo[key]
+            if new is not None:
+                for part in new:
+                    refine([*inv.parts, part])
+                return False
+        return True
 
 
 # ---------------------------------------------------------------- grounding
@@ -198,7 +211,7 @@ def ground_groups(task: Task, invariants: Iterable[Invariant]) -> tuple[Constrai
     init = set(task.init)
     deleters: dict[int, list[int]] = {}
     for ai, act in enumerate(task.actions):
-        for f in act.delete:
+        for f in (*act.delete, *(f for e in act.cond for f in e.delete)):
             deleters.setdefault(f, []).append(ai)
 
     out: list[Constraint] = []
@@ -219,8 +232,7 @@ def ground_groups(task: Task, invariants: Iterable[Invariant]) -> tuple[Constrai
                 continue
             emitted.add(group)
             exact = n_init == 1 and all(
-                any(f in group for f in task.actions[ai].add)
-                for ai in sorted({ai for f in members for ai in deleters.get(f, ())})
+                _refills(task.actions[ai], group) for ai in sorted({ai for f in members for ai in deleters.get(f, ())})
             )
             out.append(
                 Constraint(
@@ -231,6 +243,16 @@ def ground_groups(task: Task, invariants: Iterable[Invariant]) -> tuple[Constrai
                 )
             )
     return tuple(out)
+
+
+def _refills(act: GroundAction, group: frozenset[int]) -> bool:
+    """Whether every effect of `act` that may delete an atom of `group` surely adds one: the
+    action adds one unconditionally, or each deleting conditional effect adds one itself."""
+    if any(f in group for f in act.add):
+        return True
+    if any(f in group for f in act.delete):
+        return False
+    return all(any(f in group for f in e.add) for e in act.cond if any(f in group for f in e.delete))
 
 
 def invariant_constraints(task: Task) -> tuple[Constraint, ...]:

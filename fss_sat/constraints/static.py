@@ -3,7 +3,9 @@
 An atom false initially that no action adds in the delete relaxation can never become true:
 Hanoi's `on(d3,d1)` is only added by a move whose static precondition `smaller(d1,d3)` fails,
 so that move is not even grounded. An atom true initially that no ground action deletes stays
-true in every reachable state.
+true in every reachable state. A conditional effect counts as an action of its own in the
+relaxation (precondition of its action plus its condition, its adds), and every conditional
+delete counts as a delete.
 """
 
 from __future__ import annotations
@@ -15,13 +17,17 @@ from fss_sat.domain import Task
 
 
 def relaxed_reachable(task: Task) -> np.ndarray:
-    """Bool mask of features reachable in the delete relaxation (a fixpoint over add effects)."""
-    F, A = task.n_features, len(task.actions)
+    """Bool mask of features reachable in the delete relaxation (a fixpoint over add effects,
+    a conditional effect's adds once its action's and its own positive conditions are)."""
+    F = task.n_features
+    rows = [(a.pre_pos, a.add) for a in task.actions]
+    rows += [((*a.pre_pos, *e.pos), e.add) for a in task.actions for e in a.cond if e.add]
+    A = len(rows)
     pre = np.zeros((A, F), dtype=bool)
     add = np.zeros((A, F), dtype=bool)
-    for k, a in enumerate(task.actions):
-        pre[k, list(a.pre_pos)] = True
-        add[k, list(a.add)] = True
+    for k, (p, d) in enumerate(rows):
+        pre[k, list(p)] = True
+        add[k, list(d)] = True
     reached = task.init_bits()
     fired = np.zeros(A, dtype=bool)
     while True:
@@ -43,6 +49,9 @@ def static_constraints(task: Task) -> tuple[Constraint, ...]:
     for a in task.actions:
         added[list(a.add)] = True
         deleted[list(a.delete)] = True
+        for e in a.cond:
+            added[list(e.add)] = True
+            deleted[list(e.delete)] = True
     out: list[Constraint] = []
     init = task.init_bits()
     for i, name in enumerate(task.features):

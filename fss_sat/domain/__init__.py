@@ -1,8 +1,14 @@
-"""PDDL in, grounded `Task` out: parse (the `pddl` package), validate strictly, lift, ground.
+"""PDDL in, grounded `Task` out: parse (the `pddl` package), validate, normalise ADL, ground.
 
-- `parse`: one thread-safe Lark parser of the package's grammar; errors with FILE:LINE:COL.
+- `parse`: one thread-safe Lark parser of the package's grammar, lenient about requirement
+  flags and section order (`strict=True` refuses); errors with FILE:LINE:COL. Its parts:
+  `lenient` (section order, types declared twice, digit names), `requirements` (flags,
+  refused constructs), `transformers` (the package's, subclassed), `parse_errors`, and
+  `tree` (positioned names of the parse tree).
 - `validate`: declarations the `pddl` package does not check (action bodies, duplicates).
-- `lift`: the package's formulas as STRIPS schemas; `load`: `load_task` and grounding.
+- `lift`, `read_formula`, `normalise`, `dnf`, `derived`: formulas to schemas in normal form (conjunctive
+  preconditions, conditional effects, derived predicates compiled away).
+- `instantiate`, `load`, `facts`: grounding and `load_task`; `goal`, `pddl_text`: goals and `with_init`.
 - `model`: the value types (`Task`, `GroundAction`, lifted schemas).
 """
 

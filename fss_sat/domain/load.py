@@ -1,12 +1,15 @@
 """Load a PDDL domain and problem and ground them into a `Task`.
 
 Supported: STRIPS with `:typing` (type hierarchies and `either`), constants, negative
-preconditions and equality. Anything else (conditional effects, quantifiers, disjunctions,
-numeric fluents, derived predicates) raises `PddlError` naming the construct.
+preconditions and equality, and ADL: `forall`, `exists`, `or`, `imply` and negated formulas
+in preconditions, effect conditions and goals, `forall`/`when` effects, and stratified
+`:derived` predicates (normal form: `fss_sat.domain.normalise`, `lift`; grounding:
+`instantiate`, `derived`). Numeric fluents, durative actions and non-deterministic or
+probabilistic effects raise `PddlError` naming the construct and FILE:LINE:COL.
 
 The `pddl` package keeps declarations in frozensets, so declaration order (which fixes the
 canonical feature order) and source positions (for error messages) are read from the parse
-tree (see `fss_sat.domain.parse`).
+tree (see `fss_sat.domain.parse`; `:init` and goal atoms: `fss_sat.domain.facts`).
 """
 
 from __future__ import annotations
@@ -15,21 +18,38 @@ import itertools
 from collections.abc import Sequence
 from pathlib import Path
 
-from fss_sat.domain.goal import goal_of
-from fss_sat.domain.lift import conjuncts, effects, type_union
-from fss_sat.domain.model import ROOT_TYPE, ActionSchema, GroundAction, LiftedAtom, LiftedLiteral, PredicateSchema, Task, is_subtype
-from fss_sat.domain.parse import direct_names, names_under, parse, read_text, subtrees
+from fss_sat.domain import dnf as D
+from fss_sat.domain.facts import goal_facts, init_facts, static_truth
+from fss_sat.domain.goal import Goal, goal_of
+from fss_sat.domain.instantiate import Grounder, Instance, assemble, goal_from
+from fss_sat.domain.lenient import NameMap
+from fss_sat.domain.lift import Axioms, lift_action, lift_derived, lift_goal
+from fss_sat.domain.model import ROOT_TYPE, ActionSchema, LiftedLiteral, PredicateSchema, Task, is_subtype
+from fss_sat.domain.normalise import Lifter
+from fss_sat.domain.parse import parse, read_text
+from fss_sat.domain.read_formula import type_union
+from fss_sat.domain.tree import direct_names, first_position, names_under, span, subtrees
 from fss_sat.domain.validate import validate_domain, warn_negative_init
 from fss_sat.errors import GroundingError, PddlError
 from fss_sat.features import Atom
 
 
-def load_task(domain: str | Path, problem: str | Path) -> Task:
+def load_task(domain: str | Path, problem: str | Path, *, strict: bool = False) -> Task:
     """Parse a domain and a problem with the `pddl` package and ground them.
 
     Each of `domain` and `problem` is a file path, PDDL text (a `str` starting with `(` or
     `;`, or spanning lines, as s3e and unified-planning accept) or a shipped name:
     `load_task("tables", "p01")` (see `fss_sat.shipped`).
+
+    PDDL is case-insensitive: keywords and names are read in lower case (`(AND ...)` as in
+    IPC-2000 files). Read leniently, each with one `PddlWarning` per file: a construct whose
+    `:requirements` flag is missing (Fast Downward and unified-planning accept it; a problem
+    also has its domain's flags), domain sections (`:requirements`, `:types`, `:constants`,
+    `:predicates`, `:functions`) in any order (as Fast Downward) and problem sections in any
+    order (which both refuse), names that start with a digit (as Fast Downward; every name
+    fss_sat shows is the source's) and a type declared twice in `:types` (read as Fast Downward
+    does, see `fss_sat.domain.parse`). `strict=True` refuses each of these instead, with the
+    `pddl` package's own message where it has one (`fss_sat.domain.parse`).
 
     Raises `InputError` for missing files, `PddlError` for malformed or unsupported PDDL and
     `GroundingError` when the problem does not fit the domain. Messages name the file (or
@@ -49,60 +69,40 @@ def load_task(domain: str | Path, problem: str | Path) -> Task:
         ptext = read_text(ppath, "problem")
     else:
         ppath = "<problem string>"
-    domain, dtree = parse(dtext, dpath, "domain")
+    names = NameMap.of(dtext, ptext)  # names that start with a digit, as the `pddl` package holds them
+    o = names.original
+    domain, dtree = parse(dtext, dpath, "domain", strict=strict, names=names)
     validate_domain(dtree, dpath)
-    problem, ptree = parse(ptext, ppath, "problem")
+    problem, ptree = parse(ptext, ppath, "problem", strict=strict, domain=domain, names=names)
     warn_negative_init(ptree, ppath)
 
     if domain.functions:
-        line, col = _first_position(dtree, "functions")
+        line, col = first_position(dtree, "functions")
         raise PddlError(f"{dpath}:{line}:{col}: numeric fluents (:functions) are not supported")
-    if domain.derived_predicates:
-        line, col = _first_position(dtree, "derived_predicates")
-        raise PddlError(f"{dpath}:{line}:{col}: derived predicates (:derived) are not supported")
 
-    dom_name = domain.name.lower()
-    if problem.domain_name.lower() != dom_name:
-        line, col = _first_position(ptree, "problem_domain")
+    dom_name = o(domain.name)
+    if o(problem.domain_name) != dom_name:
+        line, col = first_position(ptree, "problem_domain")
         raise GroundingError(
-            f"{ppath}:{line}:{col}: problem is for domain '{problem.domain_name}', but {dpath} defines '{domain.name}'"
+            f"{ppath}:{line}:{col}: problem is for domain '{o(problem.domain_name)}', but {dpath} defines '{dom_name}'"
         )
 
     types: dict[str, str | None] = {}
     for t, parent in (domain.types or {}).items():
-        types[t.lower()] = parent.lower() if parent else (None if t.lower() == ROOT_TYPE else ROOT_TYPE)
+        types[o(t)] = o(parent) if parent else (None if o(t) == ROOT_TYPE else ROOT_TYPE)
     types.setdefault(ROOT_TYPE, None)
 
-    # predicates and actions in declaration order (validate_domain rejects duplicates)
+    # predicates in declaration order (validate_domain rejects duplicates)
     pred_order = [direct_names(s)[0].name for b in subtrees(dtree, "predicates") for s in subtrees(b, "atomic_formula_skeleton")]
-    preds_by_name = {p.name.lower(): p for p in domain.predicates}
-    action_names = [direct_names(a)[0] for a in subtrees(dtree, "action_def")]
-    actions_by_name = {a.name.lower(): a for a in domain.actions}
-
-    schemas: list[ActionSchema] = []
-    for pos in action_names:
-        a = actions_by_name[pos.name]
-        where = f"{dpath}:{pos.line}:{pos.column}"
-        params = tuple((f"?{v.name.lower()}", type_union(v.type_tags)) for v in a.parameters)
-        pre = conjuncts(a.precondition, pos.name, where)
-        add, delete = effects(a.effect, pos.name, where)
-        schemas.append(ActionSchema(pos.name, params, tuple(pre), tuple(add), tuple(delete)))
-
-    changed = {x.predicate for s in schemas for x in (*s.add, *s.delete)}
-    predicates: list[PredicateSchema] = []
-    for pname in pred_order:
-        p = preds_by_name[pname]
-        params = tuple((f"?{v.name.lower()}", type_union(v.type_tags)) for v in p.terms)
-        predicates.append(PredicateSchema(pname, params, pname in changed))
-    pred_map = {p.name: p for p in predicates}
+    preds_by_name = {o(p.name): p for p in domain.predicates}
 
     # objects: domain constants first, then problem objects, in declaration order
     object_types: dict[str, str] = {}
     objects: list[str] = []
     const_pos = names_under(dtree, "constants")
     obj_pos = names_under(ptree, "objects")
-    tagged = {c.name.lower(): c.type_tags for c in domain.constants}
-    tagged_obj = {o.name.lower(): o.type_tags for o in problem.objects}
+    tagged = {o(c.name): tuple(map(o, c.type_tags)) for c in domain.constants}
+    tagged_obj = {o(x.name): tuple(map(o, x.type_tags)) for x in problem.objects}
     for pos, tags, path in [(p, tagged, dpath) for p in const_pos] + [(p, tagged_obj, ppath) for p in obj_pos]:
         name = pos.name
         if name in object_types:
@@ -115,6 +115,35 @@ def load_task(domain: str | Path, problem: str | Path) -> Task:
         objects.append(name)
 
     task_types = dict(types)
+
+    # actions and :derived rules in normal form (fss_sat.domain.lift), in declaration order;
+    # `forall` preconditions expand over the objects, so this follows the objects
+    arity = {p: len(preds_by_name[p].terms) for p in pred_order}
+    derived = frozenset(
+        direct_names(subtrees(d, "atomic_formula_skeleton")[0])[0].name for d in subtrees(dtree, "derived_predicates")
+    )
+    # fluent: named by some effect; a static atom over objects is decided from :init already
+    changed = {
+        n.children[1].value.lower() for e in subtrees(dtree, "p_effect") for n in subtrees(e, "atomic_formula_term")
+        if n.children[1].type != "EQUAL_OP"
+    } - derived
+    truth = static_truth([(p, tuple(a)) for p, a, _, _ in init_facts(ptree)], frozenset(pred_order) - changed - derived)
+    lifter = Lifter(
+        dpath, arity, frozenset(p.name for p in const_pos), derived,
+        lambda union: _objects_of(objects, object_types, task_types, union),
+        static=truth, types=frozenset(task_types), matches=truth,
+    )
+    axioms = Axioms()
+    schemas, rules, action_pos = _lift(dtree, lifter, axioms)
+    predicates: list[PredicateSchema] = []
+    for pname in pred_order:
+        p = preds_by_name[pname]
+        params = tuple((f"?{o(v.name)}", type_union(map(o, v.type_tags))) for v in p.terms)
+        predicates.append(PredicateSchema(pname, params, pname in changed, pname in derived))
+    # derived predicates made for effect conditions past the budget (`lift.Axioms`), after the declared ones
+    predicates.extend(PredicateSchema(name, params, False, True) for name, params in axioms.heads.items())
+    derived = derived | frozenset(axioms.heads)
+    pred_map = {p.name: p for p in predicates}
 
     def check_atom(pred: str, args: Sequence[str], where: str) -> None:
         if pred not in pred_map:
@@ -133,10 +162,12 @@ def load_task(domain: str | Path, problem: str | Path) -> Task:
 
     # init atoms with positions, in source order
     init_atoms: list[Atom] = []
-    for pos_pred, args, line, col in _init_atoms(ptree):
+    for pos_pred, args, line, col in init_facts(ptree):
         check_atom(pos_pred, args, f"{ppath}:{line}:{col}")
+        if pos_pred in derived:
+            raise GroundingError(f"{ppath}:{line}:{col}: derived predicate '{pos_pred}' cannot be listed in :init")
         init_atoms.append(Atom(pos_pred, tuple(args)))
-    for pred, args, line, col in _goal_atoms(ptree):
+    for pred, args, line, col in goal_facts(ptree):
         check_atom(pred, args, f"{ppath}:{line}:{col}")
 
     # features: every type-consistent grounding of every fluent predicate, canonical order
@@ -152,10 +183,18 @@ def load_task(domain: str | Path, problem: str | Path) -> Task:
     static_true = frozenset(a for a in init_atoms if not pred_map[a.predicate].fluent)
     init = tuple(sorted({index[a] for a in init_atoms if pred_map[a.predicate].fluent}))
 
-    ground = _ground_actions(schemas, objects, object_types, task_types, pred_map, index, static_true, dpath)
+    fluent = frozenset(p.name for p in predicates if p.fluent)
+    grounder = Grounder(objects, object_types, task_types, fluent, index, static_true)
+    if derived:
+        from fss_sat.domain.derived import DerivedTable
+
+        DerivedTable(rules, grounder, sorted(derived))  # installs itself as grounder.derived
+    ground = _ground_actions(schemas, objects, object_types, task_types, pred_map, index, static_true, dpath, grounder, action_pos)
+    goal_lifter = Lifter(ppath, arity, frozenset(objects), derived, lifter.objects_of, lifter.static, lifter.types,
+                         lifter.matches)
     return Task(
         domain_name=dom_name,
-        problem_name=problem.name.lower(),
+        problem_name=o(problem.name),
         domain_path=dpath,
         problem_path=ppath,
         types=task_types,
@@ -169,9 +208,9 @@ def load_task(domain: str | Path, problem: str | Path) -> Task:
         init=init,
         domain_text=dtext,
         problem_text=ptext,
-        goal=goal_of(problem.goal, index, static_true),
+        goal=_goal(problem.goal, ptree, goal_lifter, grounder, o),
         static_init=tuple(dict.fromkeys(a for a in init_atoms if not pred_map[a.predicate].fluent)),
-        init_span=_span(ptree, "init"),
+        init_span=span(ptree, "init"),
     )
 
 
@@ -189,53 +228,55 @@ def pddl_text(arg: str | Path) -> str | None:
     return None
 
 
-def _span(tree, rule: str) -> tuple[int, int] | None:
-    """Character span of the first `rule` subtree."""
-    found = subtrees(tree, rule)
-    meta = found[0].meta if found else None
-    return (meta.start_pos, meta.end_pos) if meta is not None and not meta.empty else None
+def _lift(dtree, lifter: Lifter, axioms: Axioms | None = None):
+    """`(schemas, derived rules, action name -> FILE:LINE:COL)` of a domain, in source order;
+    the rules end with those of the derived predicates made for effect conditions (`axioms`
+    collects them, with their parameters)."""
+    schemas: list[ActionSchema] = []
+    action_pos: dict[str, str] = {}
+    axioms = axioms if axioms is not None else Axioms()
+    try:
+        for a in subtrees(dtree, "action_def"):
+            pos = direct_names(a)[0]
+            action_pos[pos.name] = f"{lifter.path}:{pos.line}:{pos.column}"
+            schemas.extend(lift_action(a, lifter, axioms))
+        rules = [r for d in subtrees(dtree, "derived_predicates") for r in lift_derived(d, lifter)] + axioms.rules
+    except RecursionError:
+        raise PddlError(f"{lifter.path}:1:1: domain is nested too deeply to normalise") from None
+    return schemas, rules, action_pos
 
 
-def _first_position(tree, rule: str) -> tuple[int, int]:
-    """Line and column where the first `rule` subtree starts."""
-    found = subtrees(tree, rule)
-    meta = found[0].meta if found else None
-    return (meta.line, meta.column) if meta is not None and not meta.empty else (1, 1)
+def _goal(formula, ptree, lifter: Lifter, grounder: Grounder, original=str.lower) -> Goal:
+    """The goal: `goal_of` for a conjunction of literals without derived atoms, else normalised
+    (`original`: a name of the `pddl` package's formula as the source spells it)."""
+    goal = goal_of(formula, grounder.index, grounder.static_true, original)
+    heads = {n.children[1].value.lower() for g in subtrees(ptree, "goal") for n in subtrees(g, "atomic_formula_term")
+             if n.children[1].type != "EQUAL_OP"}
+    if not goal.unsupported and not heads & lifter.derived:
+        return goal
+    try:
+        return goal_from(lift_goal(subtrees(ptree, "goal")[0], lifter), grounder)
+    except RecursionError:
+        raise PddlError(f"{lifter.path}:1:1: the goal is nested too deeply to normalise") from None
+    except D.TooLarge as exc:
+        return Goal((), (), False, f"the goal has {exc} in disjunctive normal form")
 
 
-def _init_atoms(tree):
-    """(predicate, args, line, column) of every positive `:init` atom, in source order."""
-    from lark import Token
+def _ground_actions(schemas, objects, object_types, types, pred_map, index, static_true, dpath, grounder=None, action_pos=None):
+    """Ground every schema over type-consistent bindings, pruning by static preconditions.
 
-    out = []
-    for init in subtrees(tree, "init"):
-        for lit in subtrees(init, "literal_name"):
-            if any(isinstance(c, Token) and c.type == "NOT" for c in lit.children):
-                continue  # dropped with a warning (closed world)
-            for node in subtrees(lit, "atomic_formula_name"):
-                names = [c for c in node.children if isinstance(c, Token) and c.type == "NAME"]
-                out.append((names[0].value.lower(), [c.value.lower() for c in names[1:]], names[0].line, names[0].column))
-    return out
-
-
-def _goal_atoms(tree):
-    """(predicate, args, line, column) of every goal atom over objects (not `=`), in source order."""
-    from lark import Token
-
-    out = []
-    for goal in subtrees(tree, "goal"):
-        for node in subtrees(goal, "atomic_formula_term"):
-            head = node.children[1]
-            if head.type == "EQUAL_OP":
-                continue
-            args = [t.value.lower() for t in node.scan_values(lambda v: isinstance(v, Token) and v.type == "NAME")][1:]
-            out.append((head.value.lower(), args, head.line, head.column))
-    return out
-
-
-def _ground_actions(schemas, objects, object_types, types, pred_map, index, static_true, dpath):
-    """Ground every schema over type-consistent bindings, pruning by static preconditions."""
-    out: list[GroundAction] = []
+    Bindings become `Instance`s (precondition DNF, effects); `instantiate.assemble` merges the
+    instances of one ground action (precondition disjuncts, hidden `exists` parameters) and
+    orders the result by schema, then by argument objects.
+    """
+    if grounder is None:
+        fluent = frozenset(p.name for p in pred_map.values() if p.fluent)
+        grounder = Grounder(objects, object_types, types, fluent, index, static_true)
+    where = dict(action_pos or {})
+    for s in schemas:
+        where.setdefault(s.name, dpath)
+    instances: list[Instance] = []
+    effect_cache: dict = {}
     for s in schemas:
         var_pos = {v: i for i, (v, _) in enumerate(s.params)}
         domains = [_objects_of(objects, object_types, types, t) for _, t in s.params]
@@ -243,7 +284,8 @@ def _ground_actions(schemas, objects, object_types, types, pred_map, index, stat
         checks: list[list[LiftedLiteral]] = [[] for _ in range(len(s.params) + 1)]
         fluent_pre: list[LiftedLiteral] = []
         for lit in s.precondition:
-            if lit.atom.predicate == "=" or not pred_map[lit.atom.predicate].fluent:
+            p = pred_map.get(lit.atom.predicate)
+            if lit.atom.predicate == "=" or not (p.fluent or p.derived):
                 depth = max((var_pos[a] + 1 for a in lit.atom.args if a in var_pos), default=0)
                 checks[depth].append(lit)
             else:
@@ -262,9 +304,9 @@ def _ground_actions(schemas, objects, object_types, types, pred_map, index, stat
             if not all(holds(lit, binding) for lit in checks[depth]):
                 return
             if depth == len(s.params):
-                ga = _instantiate(s, binding, var_pos, fluent_pre, index, dpath)
-                if ga is not None:
-                    out.append(ga)
+                inst = _instantiate(s, binding, var_pos, fluent_pre, grounder, where[s.name], effect_cache)
+                if inst is not None:
+                    instances.append(inst)
                 return
             for o in domains[depth]:
                 binding.append(o)
@@ -272,33 +314,31 @@ def _ground_actions(schemas, objects, object_types, types, pred_map, index, stat
                 binding.pop()
 
         rec([])
-    return tuple(out)
+    rank = {name: i for i, name in enumerate(where)}
+    return assemble(instances, rank, {o: i for i, o in enumerate(objects)}, where)
 
 
-def _instantiate(s: ActionSchema, binding, var_pos, fluent_pre, index, dpath) -> GroundAction | None:
-    def ground(atom: LiftedAtom) -> Atom:
-        return Atom(atom.predicate, tuple(binding[var_pos[a]] if a in var_pos else a for a in atom.args))
-
-    pos: list[int] = []
-    neg: list[int] = []
-    for lit in fluent_pre:
-        g = ground(lit.atom)
-        if g not in index:  # not type-consistent: can never be true
-            if lit.positive:
-                return None
-            continue
-        (pos if lit.positive else neg).append(index[g])
-    if set(pos) & set(neg):
+def _instantiate(s: ActionSchema, binding, var_pos, fluent_pre, grounder: Grounder, where: str, cache: dict) -> Instance | None:
+    """One binding of `s`: None when its precondition can never hold. Effects depend only on
+    the visible parameters, so they are ground once per ground action (`cache`)."""
+    env = {v: binding[i] for v, i in var_pos.items()}
+    owner = f"{where}: action '{s.name}'"
+    try:
+        pre = grounder.conjunction(fluent_pre, env)
+    except D.TooLarge as exc:
+        raise GroundingError(f"{owner}: precondition has {exc}") from None
+    if not pre:
         return None
-    add: list[int] = []
-    for atom in s.add:
-        g = ground(atom)
-        if g not in index:
-            raise GroundingError(f"{dpath}: action '{s.name}' adds {g}, which is not type-consistent")
-        add.append(index[g])
-    dele = [index[ground(a)] for a in s.delete if ground(a) in index]
-    add_set = sorted(set(add))
-    del_set = sorted(set(dele) - set(add_set))
-    return GroundAction(
-        s.name, tuple(binding), tuple(sorted(set(pos))), tuple(sorted(set(neg))), tuple(add_set), tuple(del_set)
-    )
+    args = tuple(binding[: len(s.params) - s.n_hidden])
+    key = (s.name, args)
+    if key not in cache:
+        try:
+            cache[key] = (
+                grounder.adds(s.add, env, owner),
+                grounder.deletes(s.delete, env),
+                tuple(grounder.effects(s.cond_effects, env, owner)),
+            )
+        except D.TooLarge as exc:
+            raise GroundingError(f"{owner}: an effect condition has {exc}") from None
+    add, dele, effs = cache[key]
+    return Instance(s.name, args, pre, add, dele, effs)

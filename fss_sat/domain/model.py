@@ -19,11 +19,14 @@ ROOT_TYPE = "object"
 
 @dataclass(frozen=True, slots=True)
 class PredicateSchema:
-    """A lifted predicate: its name, typed parameters and whether any action changes it."""
+    """A lifted predicate: its name, typed parameters, whether any action changes it and
+    whether `:derived` rules define it (then it is not fluent and has no features: its atoms
+    are compiled into the conditions that use them, see `fss_sat.domain.derived`)."""
 
     name: str
     params: tuple[tuple[str, tuple[str, ...]], ...]  # (variable, union of types)
     fluent: bool
+    derived: bool = False
 
     @property
     def arity(self) -> int:
@@ -64,7 +67,13 @@ class LiftedEffect:
 @dataclass(frozen=True, slots=True)
 class ActionSchema:
     """A lifted action in normal form: conjunctive precondition, simple add and delete lists,
-    and the effects that are quantified or conditional (`cond_effects`, ADL)."""
+    and the effects that are quantified or conditional (`cond_effects`, ADL).
+
+    An ADL action is one schema per disjunct of its precondition (same name, same effects).
+    The last `n_hidden` parameters are the disjunct's `exists` variables: a ground action is
+    named by the others only. Precondition literals may use derived predicates
+    (`PredicateSchema.derived`), which are functions of the state, not features.
+    """
 
     name: str
     params: tuple[tuple[str, tuple[str, ...]], ...]
@@ -72,6 +81,7 @@ class ActionSchema:
     add: tuple[LiftedAtom, ...]
     delete: tuple[LiftedAtom, ...]
     cond_effects: tuple[LiftedEffect, ...] = ()
+    n_hidden: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,6 +102,10 @@ class GroundAction:
     `cond` holds the conditional effects (ADL `when`, after grounding `forall`); their
     conditions are read in the state before the action, and every add of the action (simple
     or conditional) wins over every delete, as in PDDL.
+
+    A disjunctive ground precondition gives several copies with the same name whose
+    preconditions are mutually exclusive (at most one is applicable in any state);
+    `Task.canonical` maps each copy to the first.
     """
 
     name: str
@@ -133,11 +147,14 @@ class Task:
     init_span: tuple[int, int] | None = None  # characters of the `(:init ...)` block in problem_text
     features: tuple[str, ...] = field(init=False)
     index: Mapping[str, int] = field(init=False)
+    canonical: tuple[int, ...] = field(init=False)  # per action: index of its first copy (same name)
 
     def __post_init__(self) -> None:
         names = tuple(str(a) for a in self.atoms)
         object.__setattr__(self, "features", names)
         object.__setattr__(self, "index", {n: i for i, n in enumerate(names)})
+        first: dict[str, int] = {}
+        object.__setattr__(self, "canonical", tuple(first.setdefault(str(a), k) for k, a in enumerate(self.actions)))
 
     @property
     def n_features(self) -> int:
@@ -171,7 +188,8 @@ class Task:
         raise InputError(f"unknown atom '{name}': not a feature of {self.name}")
 
     def is_static_name(self, name: str) -> bool:
-        """True if `name` is a type-consistent grounding of a static predicate."""
+        """True if `name` is a type-consistent grounding of a predicate that is not a feature:
+        a static one, or a derived one (a function of the state; see `is_derived_name`)."""
         try:
             atom = parse_atom(name)
         except InputError:
@@ -183,6 +201,14 @@ class Task:
                     for a, (_, types) in zip(atom.args, p.params)
                 )
         return False
+
+    def is_derived_name(self, name: str) -> bool:
+        """True if `name` is a type-consistent grounding of a `:derived` predicate."""
+        try:
+            atom = parse_atom(name)
+        except InputError:
+            return False
+        return self.is_static_name(name) and any(p.derived and p.name == atom.predicate for p in self.predicates)
 
     def bits_from_atoms(self, names: Iterable[str]) -> np.ndarray:
         """Bit row with the named features true; unknown atoms raise `InputError`."""
@@ -263,11 +289,48 @@ class Task:
         return replace_init(self.problem_text, self.init_span, atoms)
 
     def action_by_name(self, name: str) -> GroundAction:
-        key = name.replace(" ", "").lower()
-        for a in self.actions:
-            if str(a) == key:
+        """The canonical (first) copy of the ground action `name` (case and spaces ignored).
+
+        An action with a disjunctive precondition has several copies (see `GroundAction`);
+        use `actions_by_name` for all of them and `applicable_copy` for the one a state allows.
+        """
+        return self.actions_by_name(name)[0]
+
+    def actions_by_name(self, name: str) -> tuple[GroundAction, ...]:
+        """Every copy of the ground action `name`, in action order; `InputError` if none."""
+        table = self.__dict__.get("_by_name")
+        if table is None:
+            grouped: dict[str, list[GroundAction]] = {}
+            for a in self.actions:
+                grouped.setdefault(str(a), []).append(a)
+            table = {k: tuple(v) for k, v in grouped.items()}
+            object.__setattr__(self, "_by_name", table)
+        copies = table.get(name.replace(" ", "").lower()) if isinstance(name, str) else None
+        if not copies:
+            raise InputError(f"unknown ground action '{name}' for {self.name}")
+        return copies
+
+    def applicable_copy(self, bits: Sequence[bool] | np.ndarray, name: str) -> GroundAction | None:
+        """The copy of the ground action `name` whose precondition holds in `bits`, or None.
+
+        Copies have mutually exclusive preconditions, so at most one holds. An unknown name
+        raises `InputError`.
+        """
+        b = np.asarray(bits, dtype=bool)
+        for a in self.actions_by_name(name):
+            if b[list(a.pre_pos)].all() and not b[list(a.pre_neg)].any():
                 return a
-        raise InputError(f"unknown ground action '{name}' for {self.name}")
+        return None
+
+    def effects(self, bits: Sequence[bool] | np.ndarray, action: GroundAction) -> tuple[tuple[int, ...], tuple[int, ...]]:
+        """`(add, delete)` of `action` in `bits`: its simple effects and those of the conditional
+        effects that fire (conditions read in `bits`); delete leaves out what is added (adds win).
+        `apply(bits, action)` is `bits` with these deleted, then added."""
+        before = np.asarray(bits, dtype=bool)
+        fired = [e for e in action.cond if before[list(e.pos)].all() and not before[list(e.neg)].any()]
+        add = set(action.add).union(*(e.add for e in fired))
+        dele = set(action.delete).union(*(e.delete for e in fired)) - add
+        return tuple(sorted(add)), tuple(sorted(dele))
 
 
 def is_subtype(types: Mapping[str, str | None], t: str, ancestor: str) -> bool:

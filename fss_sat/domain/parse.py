@@ -8,54 +8,130 @@ once into one Lark LALR parser (immutable after construction, cached on disk so 
 stays fast), every call parses its own tree, and a fresh transformer of the package turns
 that tree into `Domain`/`Problem` objects. The same positioned tree gives source positions
 for every error, including those the `pddl` package raises while transforming.
+
+Leniency, each with one `PddlWarning` line naming FILE:LINE:COL, and an error under
+`strict=True`:
+
+- sections in any order: the grammar is edited (`_GRAMMAR_EDITS`) so a domain's
+  `:requirements`/`:types`/`:constants`/`:predicates`/`:functions` (as Fast Downward
+  allows) and a problem's sections after `(problem NAME)` may come in any order; each at
+  most once, and the tree is put back in the PDDL order before it is transformed
+  (`lenient.in_pddl_order`), so the result is the one of the file in order;
+- a construct used without its `:requirements` flag (`requirements.missing_requirements`):
+  the flag is added to what the transformer sees. A problem sees its domain's flags too;
+- names that start with a digit (`1st`, `10a`; the PDDL BNF and the `pddl` package want a
+  letter, Fast Downward reads any word): a file the package's grammar refuses is parsed again
+  with `NAME` widened (`_DIGIT_NAMES`), and the transformer gets a copy of the tree with those
+  names spelled `PREFIX1st` (`lenient.NameMap`: a prefix that occurs nowhere in the texts, so the
+  mapping is reversible and collision-free); `NameMap.original` and `NameMap.restore` map the
+  package's names and messages back;
+- a type declared more than once in `:types` (`lenient.one_parent_per_type`): Fast Downward gives it
+  every declared parent; when those parents lie on one chain of the hierarchy that is the
+  most specific one, which the package sees as the only declaration (parents on two branches
+  are refused: fss_sat's types have one parent each).
+
+PDDL is case-insensitive: the text is lower-cased (ASCII, so every offset stays put) before
+it is parsed, so keywords such as `(AND ...)` and all names are read in lower case; messages
+quote the source as written.
+
+Refused with the construct's name: numeric, probabilistic, non-deterministic and temporal PDDL
+(`requirements.refuse_unsupported`, and `parse_errors` for what the grammar does not know).
+The package's transformers, subclassed to see the detected flags, are in `transformers`.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
+import re
 import sys
 import threading
-from dataclasses import dataclass
+import warnings
 from pathlib import Path
 
-from fss_sat.errors import InputError, PddlError
+from fss_sat.domain.lenient import LOWER, NameMap, in_pddl_order, one_parent_per_type
+from fss_sat.domain.parse_errors import error_offset, locate_named, parse_error, word_around
+from fss_sat.domain.requirements import declared_requirements, implied, missing_requirements, refuse_unsupported
+from fss_sat.domain.transformers import transformer
+from fss_sat.domain.tree import node_position
+from fss_sat.errors import InputError, PddlError, PddlWarning
 
 _LOCK = threading.Lock()
-_LARK = None
+_LARK: dict[bool, object] = {}  # digit names allowed -> the Lark parser
+
+# (the package's rule, its replacement): sections in any order, each checked and put back in
+# order by `lenient.in_pddl_order`. Inlined `_..._section` rules keep every section a direct child.
+_GRAMMAR_EDITS = (
+    (
+        "domain: LPAR DEFINE domain_def [requirements] [types] [constants] [predicates] [functions] structure_def* RPAR",
+        "domain: LPAR DEFINE domain_def _domain_section* structure_def* RPAR\n"
+        "_domain_section: requirements | types | constants | predicates | functions",
+    ),
+    (
+        "problem: LPAR DEFINE problem_def problem_domain [requirements] [objects] init goal [metric_spec] RPAR",
+        "problem: LPAR DEFINE problem_def _problem_section* RPAR\n"
+        "_problem_section: problem_domain | requirements | objects | init | goal | metric_spec",
+    ),
+)
+_DIGIT_NAME = re.compile(r"[0-9][A-Za-z0-9_-]*")
+# the package's NAME, and the one that also reads names starting with a digit as Fast Downward
+# does. Lark tries NAME before NUMBER (the longer pattern), so the digit branch must not end
+# inside a number: "10.5" stays a NUMBER.
+_NAME_RULE = "NAME: /[a-zA-Z][a-zA-Z0-9-_]*/"
+_DIGIT_NAMES = "NAME: /[a-zA-Z][a-zA-Z0-9\\-_]*|[0-9][a-zA-Z0-9\\-_]*(?![.a-zA-Z0-9\\-_])/"
 
 
-def _cache_file() -> str | None:
-    """A per-user cache path for the compiled grammar, or None when no cache dir is writable."""
+def _grammar(digits: bool = False) -> str:
+    """The package's grammar with `_GRAMMAR_EDITS` applied (each must match exactly once);
+    with `digits`, `NAME` also reads words that start with a digit (`_DIGIT_NAMES`)."""
+    from pddl.parser import GRAMMAR_FILE
+
+    text = GRAMMAR_FILE.read_text()
+    edits = _GRAMMAR_EDITS + (((_NAME_RULE, _DIGIT_NAMES),) if digits else ())
+    for old, new in edits:
+        pattern = r"^" + r"\s+".join(map(re.escape, old.split())) + r"[ \t]*$"
+        text, n = re.subn(pattern, lambda _m, new=new: new, text, flags=re.M)
+        if n != 1:  # pragma: no cover - a `pddl` release with another grammar
+            raise RuntimeError(f"the pddl package's grammar has no rule '{old.split(':')[0]}' of the expected form")
+    return text
+
+
+def _cache_file(grammar: str) -> str | None:
+    """A per-user cache path for the compiled grammar, or None when no cache dir is writable.
+
+    The name carries a hash of the (edited) grammar text, so an edit never reuses a stale cache.
+    """
     try:
         import lark
         import pddl
 
         base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "fss_sat"
         base.mkdir(parents=True, exist_ok=True)
-        version = f"pddl{pddl.__version__}-lark{lark.__version__}-py{sys.version_info[0]}{sys.version_info[1]}"
+        digest = hashlib.sha256(grammar.encode()).hexdigest()[:16]
+        version = f"pddl{pddl.__version__}-lark{lark.__version__}-py{sys.version_info[0]}{sys.version_info[1]}-{digest}"
         return str(base / f"grammar-{version}.lark")
     except Exception:  # no home, read-only file system: build without a cache
         return None
 
 
-def _parser():
-    """The one Lark parser for PDDL domains and problems (built on first use, under a lock)."""
-    global _LARK
+def _parser(digits: bool = False):
+    """The Lark parser for PDDL domains and problems (built on first use, under a lock); with
+    `digits`, the one whose names may start with a digit."""
     with _LOCK:
-        if _LARK is None:
+        if digits not in _LARK:
             from lark import Lark
-            from pddl.parser import GRAMMAR_FILE, PARSERS_DIRECTORY
+            from pddl.parser import PARSERS_DIRECTORY
 
             options = dict(
                 parser="lalr", import_paths=[PARSERS_DIRECTORY], start=["domain", "problem"], propagate_positions=True
             )
-            grammar = GRAMMAR_FILE.read_text()
-            cache = _cache_file()
+            grammar = _grammar(digits)
+            cache = _cache_file(grammar)
             try:
-                _LARK = Lark(grammar, cache=cache or False, **options)
+                _LARK[digits] = Lark(grammar, cache=cache or False, **options)
             except Exception:  # a corrupt or foreign cache file: build from the grammar
-                _LARK = Lark(grammar, **options)
-        return _LARK
+                _LARK[digits] = Lark(grammar, **options)
+        return _LARK[digits]
 
 
 def read_text(path: str | Path, what: str) -> str:
@@ -76,122 +152,88 @@ def first_line(exc: BaseException) -> str:
     return text[0].strip() if text else type(exc).__name__
 
 
-def parse(text: str, path: str, kind: str):
+def parse(text: str, path: str, kind: str, *, strict: bool = False, domain=None, names: NameMap | None = None):
     """Return (`pddl` object, positioned Lark tree) for a `kind` in {"domain", "problem"}.
 
-    Every failure is a one-line `PddlError` naming FILE:LINE:COL.
+    The tree is of the lower-cased text (same offsets) and holds every name as written (lower
+    case); the `pddl` object holds names that start with a digit as `names` spells them
+    (`NameMap.original` reads them back; by default a `NameMap` of `text` alone: pass one of
+    both files to read a domain and its problem). `domain` (the parsed `pddl` domain, for a
+    problem) lends the problem its requirements. Leniencies (sections out of order, constructs
+    whose `:requirements` flag is missing, names that start with a digit, a type declared
+    twice) warn once per file and kind with `PddlWarning`; `strict=True` makes each of them an
+    error (the `pddl` package's own message where it has one). Every failure is a one-line
+    `PddlError` naming FILE:LINE:COL.
     """
-    from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken, VisitError
+    from lark.exceptions import VisitError
 
-    try:
-        tree = _parser().parse(text, start=kind)
-    except UnexpectedEOF:
-        line, col = _end_of(text)
-        raise PddlError(f"{path}:{line}:{col}: malformed {kind}: unexpected end of file (unbalanced parentheses?)") from None
-    except UnexpectedToken as exc:
-        tok = exc.token
-        if tok.type == "$END":
-            line, col = _end_of(text)
-            raise PddlError(f"{path}:{line}:{col}: malformed {kind}: unexpected end of file") from None
-        raise PddlError(f"{path}:{exc.line}:{exc.column}: malformed {kind}: unexpected token '{tok.value}'") from None
-    except UnexpectedCharacters as exc:
-        raise PddlError(f"{path}:{exc.line}:{exc.column}: malformed {kind}: unexpected character {exc.char!r}") from None
-    except UnexpectedInput as exc:  # pragma: no cover - other lark input errors
-        raise PddlError(f"{path}:{exc.line}:{exc.column}: malformed {kind}") from None
-    except RecursionError:  # pragma: no cover - the LALR parser itself is iterative
-        raise PddlError(f"{path}:1:1: {kind} is nested too deeply") from None
-
+    names = names if names is not None else NameMap.of(text)
+    tree, digit = _lark_parse(text.translate(LOWER), text, path, kind)
+    if digit is not None:
+        word = text[digit.start_pos:digit.end_pos]
+        where = f"{path}:{digit.line}:{digit.column}"
+        if strict:
+            raise PddlError(f"{where}: malformed {kind}: name '{word}' starts with a digit (PDDL names start with a letter)")
+        warnings.warn(PddlWarning(f"{where}: name '{word}' starts with a digit, outside the PDDL BNF; read as a name "
+                                  "(Fast Downward reads it too, unified-planning refuses it)"), stacklevel=3)
+    tree = in_pddl_order(tree, path, kind, strict)
     if kind == "domain":
-        from pddl.parser.domain import DomainTransformer as transformer_cls
-    else:
-        from pddl.parser.problem import ProblemTransformer as transformer_cls
+        tree = one_parent_per_type(tree, path, strict)
+    refuse_unsupported(tree, path)
+    declared = declared_requirements(tree)
+    if domain is not None:
+        declared = implied(declared | {f":{r.value}" for r in domain.requirements})
+    missing = missing_requirements(tree, declared)
+    if not strict:
+        for use in missing:
+            warnings.warn(PddlWarning(f"{path}:{use.line}:{use.column}: uses {use.name} without declaring it in :requirements"), stacklevel=3)
+    seen = declared if strict else declared | {use.name for use in missing}
     try:
-        obj = transformer_cls().transform(tree)
+        obj = transformer(kind, seen).transform(names.mangle(tree) if digit is not None else tree)
     except VisitError as exc:
         line, col = node_position(exc.obj)
+        why = names.restore(first_line(exc.orig_exc))
         if getattr(exc.obj, "data", None) == kind:  # raised by the `Domain`/`Problem` constructor
-            line, col = _locate_named(tree, first_line(exc.orig_exc)) or (line, col)
-        raise PddlError(f"{path}:{line}:{col}: invalid {kind}: {first_line(exc.orig_exc)}") from None
+            line, col = locate_named(tree, why) or (line, col)
+        raise PddlError(f"{path}:{line}:{col}: invalid {kind}: {why}") from None
     except RecursionError:
         raise PddlError(f"{path}:1:1: {kind} is nested too deeply to transform") from None
     except Exception as exc:  # the `pddl` package raises plain exceptions from its constructors
-        raise PddlError(f"{path}:1:1: invalid {kind}: {first_line(exc)}") from None
+        raise PddlError(f"{path}:1:1: invalid {kind}: {names.restore(first_line(exc))}") from None
+    if strict and missing:  # a flag the package itself does not check
+        use = missing[0]
+        raise PddlError(f"{path}:{use.line}:{use.column}: invalid {kind}: uses {use.name} without declaring it in :requirements")
     return obj, tree
 
 
-def _locate_named(tree, message: str) -> tuple[int, int] | None:
-    """Position of the first source token equal to a name quoted in `message`, if any."""
-    import re
+def _lark_parse(text: str, original: str, path: str, kind: str):
+    """(positioned Lark tree of the lower-cased `text`, the first NAME token that starts with a
+    digit or None); a `PddlError` naming FILE:LINE:COL when it does not parse.
 
-    from lark import Token
+    The package's grammar first; when it fails at a word that starts with a digit, the grammar
+    that reads such names (a superset, so a tree it gives is one the other refused only for
+    those names). Messages quote `original`, the text as written.
+    """
+    from lark.exceptions import UnexpectedInput
 
-    names = [n.lower() for n in re.findall(r"'([^'\s]+)'", message)]
-    tokens = list(tree.scan_values(lambda v: isinstance(v, Token) and v.type == "NAME"))
-    for name in names:
-        for tok in tokens:
-            if tok.value.lower() == name:
-                return tok.line, tok.column
-    return None
+    try:
+        return _parser().parse(text, start=kind), None
+    except UnexpectedInput as exc:
+        first = exc
+    except RecursionError:  # pragma: no cover - the LALR parser itself is iterative
+        raise PddlError(f"{path}:1:1: {kind} is nested too deeply") from None
+    at = error_offset(first)
+    if at is not None and _DIGIT_NAME.fullmatch(word_around(text, at)):
+        try:
+            tree = _parser(True).parse(text, start=kind)
+        except UnexpectedInput as exc:  # another error further on: report that one
+            first = exc
+        except RecursionError:  # pragma: no cover
+            raise PddlError(f"{path}:1:1: {kind} is nested too deeply") from None
+        else:
+            from lark import Token
 
-
-def _end_of(text: str) -> tuple[int, int]:
-    lines = text.split("\n")
-    return len(lines), len(lines[-1]) + 1
-
-
-def node_position(node) -> tuple[int, int]:
-    """(line, column) of a Lark tree or token; (1, 1) when it carries none."""
-    line = getattr(node, "line", None)
-    if line is None:
-        meta = getattr(node, "meta", None)
-        if meta is not None and not getattr(meta, "empty", True):
-            return meta.line, meta.column
-        return 1, 1
-    return line, getattr(node, "column", 1) or 1
-
-
-# ---------------------------------------------------------------- positioned names from the tree
-
-
-@dataclass(frozen=True, slots=True)
-class Pos:
-    """A name in the source with its 1-based line and column."""
-
-    name: str
-    line: int
-    column: int
-
-
-def subtrees(tree, rule: str):
-    """Every subtree named `rule`, top-down, in source order."""
-    return [t for t in tree.iter_subtrees_topdown() if t.data == rule]
-
-
-def direct_names(tree) -> list[Pos]:
-    """NAME tokens that are direct children of `tree`, lower-cased, with positions."""
-    from lark import Token
-
-    return [
-        Pos(c.value.lower(), c.line, c.column) for c in tree.children if isinstance(c, Token) and c.type == "NAME"
-    ]
-
-
-def declared_names(typed_list) -> list[Pos]:
-    """The declared names of a `typed_list_name`/`typed_list_variable` (not their types)."""
-    from lark import Token
-
-    out: list[Pos] = []
-    skip = False
-    for c in typed_list.children:
-        if isinstance(c, Token) and c.type == "TYPE_SEP":
-            skip = True  # the next child is the type, not a declared name
-        elif skip:
-            skip = False
-        elif isinstance(c, Token) and c.type == "NAME":
-            out.append(Pos(c.value.lower(), c.line, c.column))
-    return out
-
-
-def names_under(tree, rule: str) -> list[Pos]:
-    """Names declared by the typed lists under every `rule` subtree (objects, constants)."""
-    return [p for sub in subtrees(tree, rule) for tl in subtrees(sub, "typed_list_name") for p in declared_names(tl)]
+            digit = next((t for t in tree.scan_values(lambda v: isinstance(v, Token) and v.type == "NAME")
+                          if t.value[:1].isdigit()), None)
+            return tree, digit
+    raise parse_error(first, text, original, path, kind) from None

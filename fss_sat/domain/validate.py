@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import warnings
 
-from fss_sat.domain.parse import Pos, declared_names, direct_names, subtrees
+from fss_sat.domain.tree import Pos, declared_names, direct_names, subtrees
 from fss_sat.errors import PddlError, PddlWarning
 
 _QUANTIFIERS = ("forall", "exists")

@@ -169,18 +169,27 @@ class GraspAmbiguity:
         for t, k in enumerate(ctx.actions):
             if k is None:
                 continue
-            act = task.actions[k]
-            held = [i for i in act.add if task.atoms[i].predicate in self.predicates]
+            add, delete = _tried_effects(task, ctx.states[t - 1] if t else ctx.states[t], k)
+            held = [i for i in add if task.atoms[i].predicate in self.predicates]
             if not held or draws[t] >= self.prob:
                 continue
             items = {a for i in held for a in task.atoms[i].args}
-            for i in act.delete:
+            for i in delete:
                 if items & set(task.atoms[i].args):
                     out[t, i] = self.old_logit
                 else:
                     out[t, i] = self.new_logit
-            out[t, list(act.add)] = self.new_logit
+            out[t, list(add)] = self.new_logit
         return out
+
+
+def _tried_effects(task: Task, before: np.ndarray, k: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """`(add, delete)` of ground action `k` tried in `before` (whether or not it failed): the
+    copy applicable there (`Task.applicable_copy`; the first copy if none is) and the
+    conditional effects that fire in `before` (`Task.effects`, as `Task.apply`)."""
+    act = task.actions[k]
+    act = task.applicable_copy(before, str(act)) or act
+    return task.effects(before, act)
 
 
 @dataclass(frozen=True, slots=True)

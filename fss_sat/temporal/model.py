@@ -92,7 +92,14 @@ class TransitionModel:
 
 class ActionTables:
     """Bool `A x F` masks of every ground action's preconditions and effects, for vectorised
-    applicability and successor computation (walks, temporal scoring)."""
+    applicability and successor computation (walks, temporal scoring).
+
+    Conditional effects (`GroundEffect`) are rows of their own (`cpos`, `cneg`, `cadd`,
+    `cdel`, owned by action `ceff[e]`), fired where their condition holds in the state before.
+    Copies of one ground action (a disjunctive precondition, see `GroundAction`) act as one
+    action under the index of the first copy (`Task.canonical`): only that row is ever
+    applicable, when any copy is, so counts of applicable actions and action names stay exact.
+    """
 
     def __init__(self, task: Task) -> None:
         A, F = len(task.actions), task.n_features
@@ -105,20 +112,71 @@ class ActionTables:
             self.neg[k, list(a.pre_neg)] = True
             self.add[k, list(a.add)] = True
             self.dele[k, list(a.delete)] = True
+        effects = [(k, e) for k, a in enumerate(task.actions) for e in a.cond]
+        E = len(effects)
+        self.ceff = np.array([k for k, _ in effects], dtype=np.int64)
+        self.cpos = np.zeros((E, F), dtype=bool)
+        self.cneg = np.zeros((E, F), dtype=bool)
+        self.cadd = np.zeros((E, F), dtype=bool)
+        self.cdel = np.zeros((E, F), dtype=bool)
+        for r, (_, e) in enumerate(effects):
+            self.cpos[r, list(e.pos)] = True
+            self.cneg[r, list(e.neg)] = True
+            self.cadd[r, list(e.add)] = True
+            self.cdel[r, list(e.delete)] = True
+        self.canonical = np.asarray(task.canonical, dtype=np.int64)
+        self._copies = bool(A) and bool(np.any(self.canonical != np.arange(A)))
+        self._group: dict[int, list[int]] = {}
+        for j, k in enumerate(task.canonical):
+            self._group.setdefault(k, []).append(j)
+
+    def _raw_mask(self, s: np.ndarray) -> np.ndarray:
+        return ~np.any(self.pre & ~s, axis=1) & ~np.any(self.neg & s, axis=1)
 
     def applicable_mask(self, s: np.ndarray) -> np.ndarray:
-        return ~np.any(self.pre & ~s, axis=1) & ~np.any(self.neg & s, axis=1)
+        raw = self._raw_mask(s)
+        if not self._copies:
+            return raw
+        out = np.zeros_like(raw)
+        out[self.canonical[raw]] = True
+        return out
 
     def applicable(self, s: np.ndarray) -> np.ndarray:
         """Indices of the actions applicable in `s`, in action order."""
         return np.flatnonzero(self.applicable_mask(s))
 
+    def _fired(self, s: np.ndarray) -> np.ndarray:
+        return ~np.any(self.cpos & ~s, axis=1) & ~np.any(self.cneg & s, axis=1)
+
     def apply(self, s: np.ndarray, k: int) -> np.ndarray:
-        return (s & ~self.dele[k]) | self.add[k]
+        """`s` after action `k`: any copy of it stands for the copy applicable in `s`."""
+        if self._copies and len(self._group.get(int(self.canonical[k]), ())) > 1:
+            for j in self._group[int(self.canonical[k])]:
+                if not np.any(self.pre[j] & ~s) and not np.any(self.neg[j] & s):
+                    k = j
+                    break
+        if not self.ceff.size:
+            return (s & ~self.dele[k]) | self.add[k]
+        mine = (self.ceff == k) & self._fired(s)
+        dele = self.dele[k] | np.any(self.cdel[mine], axis=0)
+        add = self.add[k] | np.any(self.cadd[mine], axis=0)
+        return (s & ~dele) | add
 
     def successors(self, s: np.ndarray) -> np.ndarray:
         """All `A x F` results of applying each action to `s` (applicable or not)."""
-        return (s[None, :] & ~self.dele) | self.add
+        if not self.ceff.size:
+            out = (s[None, :] & ~self.dele) | self.add
+        else:
+            fired = self._fired(s)
+            dele = self.dele.copy()
+            add = self.add.copy()
+            np.logical_or.at(dele, self.ceff[fired], self.cdel[fired])
+            np.logical_or.at(add, self.ceff[fired], self.cadd[fired])
+            out = (s[None, :] & ~dele) | add
+        if self._copies:
+            for j in np.flatnonzero(self._raw_mask(s) & (self.canonical != np.arange(len(self.canonical)))):
+                out[self.canonical[j]] = out[j]
+        return out
 
 
 def resolve_action(task: Task, action: Any, where: str = "action", names: Mapping[str, int] | None = None) -> int | None:
@@ -139,12 +197,15 @@ def resolve_action(task: Task, action: Any, where: str = "action", names: Mappin
     k = int(action)
     if not 0 <= k < len(task.actions):
         raise InputError(f"{where}: action index {k} out of range [0, {len(task.actions)})")
-    return k
+    return task.canonical[k]  # a copy of a ground action stands for the action (`ActionTables`)
 
 
 def action_names(task: Task) -> dict[str, int]:
-    """Ground action name -> index."""
-    return {str(a): k for k, a in enumerate(task.actions)}
+    """Ground action name -> index (of its first copy, see `ActionTables`)."""
+    out: dict[str, int] = {}
+    for k, a in enumerate(task.actions):
+        out.setdefault(str(a), k)
+    return out
 
 
 def resolve_actions(task: Task, actions: Sequence[Any] | None, n_frames: int) -> list[int | None]:
@@ -175,6 +236,8 @@ def transition_log_prob(
     """`log T(nxt | prev, action)`: max over events (`explanation`) or their sum (`states`)."""
     prev = np.asarray(prev, dtype=bool)
     nxt = np.asarray(nxt, dtype=bool)
+    if action is not None:
+        action = int(tables.canonical[action])
     app = tables.applicable_mask(prev)
     same = bool(np.array_equal(prev, nxt))
     terms: list[float] = [model.log_reset(log_n_states)]

@@ -40,6 +40,15 @@ class _WindowMaxSat:
     chosen action adds / deletes it, or on a reset. Costs (integer units, `scale` per nat) are
     the events' negative log-probabilities; the unknown-action normaliser `log(n + w0)` over the
     applicable count n is a totalizer over applicability indicators with telescoped costs.
+
+    ADL (as `Task.apply`): each conditional effect of an event's action gets a fire variable,
+    true iff the event is chosen and the effect's condition holds at j-1; it forces its adds at
+    j and, unless some fired add of the same event re-adds the atom, its deletes; the frame
+    axioms count fired effects as adders / deleters. Copies of one ground action (exclusive
+    preconditions, `Task.canonical`): a known action's success is one event per copy (each
+    needs its copy's precondition), and "applicable" (the failure's cost, or `forbid`) means
+    some copy's precondition holds; with the action unknown every copy is an event of its own,
+    and exclusivity makes that one event (and one applicable count) per action name.
     """
 
     def __init__(
@@ -71,13 +80,10 @@ class _WindowMaxSat:
         self.acts = task.actions
         A = len(self.acts)
         self.max_applicable = A if max_applicable is None else max(0, min(A, int(max_applicable)))
-        self.adders: list[list[int]] = [[] for _ in range(self.F)]
-        self.deleters: list[list[int]] = [[] for _ in range(self.F)]
-        for k, a in enumerate(self.acts):
-            for i in a.add:
-                self.adders[i].append(k)
-            for i in a.delete:
-                self.deleters[i].append(k)
+        self.canonical = task.canonical
+        self.copies: dict[int, list[int]] = {}  # first copy -> every copy of that ground action
+        for k, c in enumerate(task.canonical):
+            self.copies.setdefault(c, []).append(k)
         m = model
         self.c_not_reset = self._cost(-m.log_not_reset)
         self.c_reset = self._cost(-m.log_reset(log_n_states))
@@ -154,27 +160,77 @@ class _WindowMaxSat:
         was measured to slow both solvers down slightly, so it is left out)."""
         hard.append([*(-X(j - 1, p) for p in a.pre_pos), *(X(j - 1, q) for q in a.pre_neg), var])
 
+    def _effects(self, ev: int, a, j: int, X, hard: list[list[int]], adders, deleters, top: int) -> int:
+        """Effect clauses of event `ev` (action `a`, frame j-1 -> j); appends `ev` and the fire
+        variables of `a`'s conditional effects to the per-feature `adders` / `deleters` of
+        the step's frame axioms. Returns the new top variable."""
+        add: dict[int, list[int]] = {i: [ev] for i in a.add}
+        dele: dict[int, list[int]] = {i: [ev] for i in a.delete}
+        for e in a.cond:
+            if not e.add and not e.delete:
+                continue
+            if e.pos or e.neg:  # phi <-> ev and the condition at j-1
+                top += 1
+                phi = top
+                hard.append([-phi, ev])
+                hard.extend([-phi, X(j - 1, p)] for p in e.pos)
+                hard.extend([-phi, -X(j - 1, q)] for q in e.neg)
+                hard.append([-ev, *(-X(j - 1, p) for p in e.pos), *(X(j - 1, q) for q in e.neg), phi])
+            else:
+                phi = ev
+            for i in e.add:
+                add.setdefault(i, []).append(phi)
+            for i in e.delete:
+                dele.setdefault(i, []).append(phi)
+        # source variables are the event's own (ev or fresh), so only duplicates within it matter
+        for i, srcs in add.items():
+            add[i] = srcs = list(dict.fromkeys(srcs))
+            hard.extend([-x, X(j, i)] for x in srcs)
+            adders[i].extend(srcs)
+        for i, srcs in dele.items():
+            back = add.get(i, [])
+            if ev in back:  # the atom is added whenever the event happens: adds win
+                continue
+            srcs = list(dict.fromkeys(srcs))
+            hard.extend([-x, -X(j, i), *back] for x in srcs)  # unless a fired add re-adds it
+            deleters[i].extend(srcs)
+        return top
+
+    def _frame_axioms(self, j: int, X, hard: list[list[int]], extra: list[int], adders, deleters) -> None:
+        """A feature changes from j-1 to j only on a reset or through a chosen adder / deleter."""
+        for i in range(self.F):
+            hard.append([-X(j - 1, i), X(j, i), *extra, *deleters[i]])
+            hard.append([X(j - 1, i), -X(j, i), *extra, *adders[i]])
+
     def _encode_known(self, j, k, R, hard, soft, X, top) -> int:
-        a = self.acts[k]
-        s, f = top + 1, top + 2
-        top += 2
-        events = [s, f] + ([R] if R is not None else [])
+        rows = self.copies[self.canonical[k]]
+        succ = list(range(top + 1, top + len(rows) + 1))  # one success event per copy
+        f = top + len(rows) + 1
+        top = f
+        events = [*succ, f] + ([R] if R is not None else [])
         hard.append(list(events))
         hard.extend([-u, -v] for u, v in _pairs(events))
-        self._pre_clauses(s, a, j, X, hard)
-        hard.extend([-s, X(j, i)] for i in a.add)
-        hard.extend([-s, -X(j, i)] for i in a.delete)
-        add, dele = set(a.add), set(a.delete)
+        adders: list[list[int]] = [[] for _ in range(self.F)]
+        deleters: list[list[int]] = [[] for _ in range(self.F)]
+        for s, r in zip(succ, rows):
+            a = self.acts[r]
+            self._pre_clauses(s, a, j, X, hard)
+            top = self._effects(s, a, j, X, hard, adders, deleters, top)
+            if self.c_success is None:
+                hard.append([-s])
+            elif self.c_success:
+                soft.append(([-s], self.c_success))
         extra = [R] if R is not None else []
-        for i in range(self.F):
-            hard.append([-X(j - 1, i), X(j, i), *extra, *([s] if i in dele else [])])
-            hard.append([X(j - 1, i), -X(j, i), *extra, *([s] if i in add else [])])
-        if self.c_success is None:
-            hard.append([-s])
-        elif self.c_success:
-            soft.append(([-s], self.c_success))
+        self._frame_axioms(j, X, hard, extra, adders, deleters)
         if self.model.inapplicable == "forbid":
-            self._pre_clauses(f, a, j, X, hard)
+            if len(rows) == 1:
+                self._pre_clauses(f, self.acts[rows[0]], j, X, hard)
+            else:  # f -> some copy's precondition
+                h = list(range(top + 1, top + len(rows) + 1))
+                top += len(rows)
+                hard.append([-f, *h])
+                for hv, r in zip(h, rows):
+                    self._pre_clauses(hv, self.acts[r], j, X, hard)
             if self.c_failure is None:
                 hard.append([-f])
             elif self.c_failure:
@@ -182,7 +238,8 @@ class _WindowMaxSat:
         elif self.c_failure is None or self.c_failure:
             g = top + 1
             top += 1
-            self._app_var(a, j, X, hard, g)
+            for r in rows:  # any copy applicable -> g
+                self._app_var(self.acts[r], j, X, hard, g)
             if self.c_failure is None:
                 hard.append([-f, -g])
             else:
@@ -200,14 +257,13 @@ class _WindowMaxSat:
         card = CardEnc.equals(lits=events, bound=1, top_id=top, encoding=EncType.seqcounter)
         hard.extend(list(c) for c in card.clauses)
         top = max(top, card.nv)
-        for k, a in enumerate(self.acts):
+        adders: list[list[int]] = [[] for _ in range(self.F)]
+        deleters: list[list[int]] = [[] for _ in range(self.F)]
+        for k, a in enumerate(self.acts):  # every copy is an event (exclusive preconditions)
             self._pre_clauses(u[k], a, j, X, hard)
-            hard.extend([-u[k], X(j, i)] for i in a.add)
-            hard.extend([-u[k], -X(j, i)] for i in a.delete)
+            top = self._effects(u[k], a, j, X, hard, adders, deleters, top)
         extra = [R] if R is not None else []
-        for i in range(self.F):
-            hard.append([-X(j - 1, i), X(j, i), *extra, *(u[k] for k in self.deleters[i])])
-            hard.append([X(j - 1, i), -X(j, i), *extra, *(u[k] for k in self.adders[i])])
+        self._frame_axioms(j, X, hard, extra, adders, deleters)
         if self.c_act_extra:
             soft.append(([noop, *extra], self.c_act_extra))
         if self.c_noop_extra:  # every event but an action pays it: a uniform shift

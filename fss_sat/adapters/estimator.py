@@ -1,25 +1,14 @@
-"""A drop-in for s3e's `SemanticStateEstimator` whose states always obey the domain.
+"""`ConstrainedEstimator`: the s3e drop-in whose states always obey the domain.
 
-`ConstrainedEstimator(estimator, sampler=None)` wraps either protocol:
-
-- s3e 0.5 (`estimate(images, *, predicates, calibrator, keep_raw, inference_kwargs)` returning a
-  `PredictionSet`): `SemanticStateEstimator.from_pddl(domain, problem, vlm=...)`;
-- the old one: any object with `estimate_probabilities(images) -> dict[str, float | None]`.
-
-`ce(images, confidence=None)` is s3e's `__call__` with the thresholding replaced by the
-sampler: the maximum-likelihood valid state under a prior bias of `-logit(confidence)`.
-`ce.estimate(...)` and `ce.estimate_averaged(...)` return a `ConstrainedEstimate` whose
-`.state` is that same dict. Every state holds every feature and every static atom (with its
-`:init` value), so `ce.to_up_state(state)` is the full Unified Planning state.
-s3e and unified-planning are imported only inside the methods that need them.
+It wraps an s3e 0.5 estimator (`estimate(images, ...)` returning a `PredictionSet`) or an
+old-style one (`ProbabilisticEstimator`), replaces thresholding by the sampler's most likely
+valid state, and returns a `ConstrainedEstimate`; see the package docstring. s3e and
+unified-planning are imported only inside the methods that need them.
 """
 
 from __future__ import annotations
 
-import copy
 import dataclasses
-import itertools
-import math
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
@@ -27,11 +16,12 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from fss_sat.adapters.arguments import _check_confidence, _is_file, _is_sampler, _s3e_arg, with_threshold
+from fss_sat.adapters.states import _derived_table, _key, _static_groundings
 from fss_sat.domain import Task, load_task
 from fss_sat.errors import InputError
-from fss_sat.features import Atom, is_real, parse_atom, probs_from_dict, state_to_dict
+from fss_sat.features import parse_atom, probs_from_dict, state_to_dict
 from fss_sat.samplers.base import Sampler
-from fss_sat.shipped import is_file
 
 if TYPE_CHECKING:
     from s3e import PredictionSet
@@ -49,8 +39,9 @@ class ProbabilisticEstimator(Protocol):
 class ConstrainedEstimate:
     """One frame's result: the valid state and what it was computed from.
 
-    `state`: every feature and static atom -> bool, a valid state (keys in the estimator's own
-    predicate order when it has one); `probabilities`: P(true) per feature as the sampler saw
+    `state`: every feature, static atom and derived atom -> bool, a valid state (keys in the
+    estimator's own predicate order when it has one; a derived atom's value is computed from
+    the state); `probabilities`: P(true) per feature as the sampler saw
     it (canonical order; unqueried or abstaining atoms are 0.5); `predictions`: the s3e
     `PredictionSet` (calibrated when a calibrator was passed; None for old-style estimators);
     `confidence`: the threshold prior used.
@@ -67,61 +58,6 @@ class ConstrainedEstimate:
         return tuple(f for f, p in self.probabilities.items() if (p >= self.confidence) != self.state[f])
 
 
-def _check_confidence(value: Any) -> float:
-    if not is_real(value) or not 0.0 < float(value) < 1.0 or math.isnan(float(value)):
-        raise InputError(f"confidence must be a number strictly between 0 and 1, got {value!r}")
-    return float(value)
-
-
-def _is_sampler(obj: Any) -> bool:
-    return callable(getattr(obj, "predict", None)) and isinstance(getattr(obj, "task", None), Task)
-
-
-def with_threshold(sampler: Any, threshold: float) -> Any:
-    """A copy of `sampler` with another threshold; `sampler` itself is left as it is.
-
-    A shallow copy is safe for every shipped kind: a fitted sampler only reads its fitted
-    parts at predict time (threshold: none; greedy: the mutex matrix; exact: the state
-    matrix; compiled: the circuit, whose scratch buffers do not depend on the threshold, and
-    its fallback, re-synced to the caller's threshold before each use; MaxSAT: the solver,
-    which takes the weights per call, and the pool of lazy cycle bans, sound for any
-    threshold, which copies share and extend in place). A `Pipeline` gets a copy of its
-    second stage. Fit `sampler` first, or each copy fits itself on first use.
-    """
-    out = copy.copy(sampler)
-    if dataclasses.is_dataclass(sampler) and hasattr(sampler, "second"):  # Pipeline(first, second)
-        out.second = with_threshold(sampler.second, threshold)
-    else:
-        out.threshold = threshold
-    return out
-
-
-def _static_groundings(task: Task) -> list[str]:
-    """Every type-consistent grounding of every static predicate, in domain and object order."""
-    out = []
-    for p in task.predicates:
-        if not p.fluent:
-            domains = [task.objects_of(types) for _, types in p.params]
-            out += [str(Atom(p.name, combo)) for combo in itertools.product(*domains)]
-    return out
-
-
-def _key(name: str) -> str:
-    return str(name).replace(" ", "").lower()
-
-
-def _is_file(text: str) -> bool:
-    return "(" not in text and is_file(text)
-
-
-def _s3e_arg(arg: str | Path, resolved: str) -> str:
-    """What s3e's parser takes for a `load_task` argument: PDDL text, or a `.pddl` path
-    (`resolved`, the task's file, for a shipped name; other file names are read as text)."""
-    text = os.fspath(arg)
-    if not _is_file(text) and "(" in text:
-        return text
-    path = text if _is_file(text) else resolved
-    return path if path.lower().endswith(".pddl") else Path(path).read_text()
 
 
 class ConstrainedEstimator:
@@ -177,7 +113,9 @@ class ConstrainedEstimator:
         self._keys = {_key(p): p for p in own}
         for name in (*task.features, *statics):
             self._keys.setdefault(name, name)
-        self._static = {k: (k in static_true) for k in self._keys if k not in task.index}
+        derived = _derived_table(task)
+        self._static = {k: (k in static_true) for k in self._keys if k not in task.index and k not in derived}
+        self._derived_dnf = {k: derived[k] for k in self._keys if k in derived}
         self.sampler = sampler
         self._derived: dict[float, Any] = {}
         self._up: Any = None
@@ -225,6 +163,13 @@ class ConstrainedEstimator:
             self._derived[t] = with_threshold(base, t)
         return self._derived[t]
 
+    def _derived_values(self, bits: np.ndarray) -> dict[str, bool]:
+        """Each ground derived atom's value in the state `bits` (its DNF over the features)."""
+        from fss_sat.domain.dnf import holds
+
+        row = np.asarray(bits, dtype=bool).tolist()
+        return {k: holds(d, row) for k, d in self._derived_dnf.items()}
+
     # ------------------------------------------------------------- estimation
     def _constrain(
         self, probs: Mapping[str, float | None], predictions: Any, confidence: float | None
@@ -233,7 +178,7 @@ class ConstrainedEstimator:
         t = _check_confidence(self.confidence if confidence is None else confidence)
         row = probs_from_dict(task, probs, missing="prior")
         bits = self.sampler_for(t).predict(row[None, :])[0]
-        values = {**state_to_dict(task, bits), **self._static}
+        values = {**state_to_dict(task, bits), **self._static, **self._derived_values(bits)}
         state = {out: values[k] for k, out in self._keys.items()}
         return ConstrainedEstimate(state, dict(zip(task.features, row.tolist())), predictions, t)
 

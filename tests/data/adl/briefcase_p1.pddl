@@ -1,0 +1,6 @@
+(define (problem briefcase-p1)
+  (:domain briefcase)
+  (:objects home office park - location dict book pen - portable)
+  (:init (at-b home) (at dict home) (at book office) (at pen park))
+  (:goal (and (forall (?p - portable) (imply (in ?p) (at-b office)))
+              (or (at dict office) (exists (?p - portable) (and (at ?p home) (not (in ?p))))))))

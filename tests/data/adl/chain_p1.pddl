@@ -1,0 +1,5 @@
+(define (problem chain-p1)
+  (:domain chain)
+  (:objects a b c - node)
+  (:init (magnet a) (magnet b))
+  (:goal (and (link a b) (link b c))))

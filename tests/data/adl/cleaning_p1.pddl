@@ -1,0 +1,5 @@
+(define (problem cleaning-p1)
+  (:domain cleaning)
+  (:objects cup vase plate - obj kitchen lounge empty - room)
+  (:init (in-room cup kitchen) (in-room plate kitchen) (in-room vase lounge) (fragile vase) (clean plate))
+  (:goal (and (done kitchen) (done lounge))))

@@ -1,0 +1,5 @@
+(define (problem derived-p1)
+  (:domain derived-blocks)
+  (:objects a b c - block)
+  (:init (ontable a) (on b a) (ontable c) (handempty))
+  (:goal (and (above a c) (free b))))

@@ -1,0 +1,25 @@
+; miconic-ADL-like: stopping boards waiting passengers and serves boarded ones (conditions on
+; static origin/destin), and a waiting VIP forces the lift to its origin (forall + imply + or)
+(define (domain elevator)
+  (:requirements :adl)
+  (:types passenger floor)
+  (:predicates (origin ?p - passenger ?f - floor) (destin ?p - passenger ?f - floor)
+               (next ?f1 ?f2 - floor) (vip ?p - passenger)
+               (boarded ?p - passenger) (served ?p - passenger) (lift-at ?f - floor))
+  (:action stop
+    :parameters (?f - floor)
+    :precondition (and (lift-at ?f)
+                       (forall (?p - passenger)
+                         (imply (and (vip ?p) (not (served ?p)) (not (boarded ?p))) (origin ?p ?f))))
+    :effect (and (forall (?p - passenger)
+                   (when (and (boarded ?p) (destin ?p ?f)) (and (not (boarded ?p)) (served ?p))))
+                 (forall (?p - passenger)
+                   (when (and (origin ?p ?f) (not (served ?p))) (boarded ?p)))))
+  (:action up
+    :parameters (?f1 ?f2 - floor)
+    :precondition (and (lift-at ?f1) (next ?f1 ?f2))
+    :effect (and (lift-at ?f2) (not (lift-at ?f1))))
+  (:action down
+    :parameters (?f1 ?f2 - floor)
+    :precondition (and (lift-at ?f1) (next ?f2 ?f1))
+    :effect (and (lift-at ?f2) (not (lift-at ?f1)))))

@@ -1,0 +1,7 @@
+(define (problem elevator-p1)
+  (:domain elevator)
+  (:objects p1 p2 p3 - passenger f1 f2 f3 - floor)
+  (:init (next f1 f2) (next f2 f3) (lift-at f1)
+         (origin p1 f1) (destin p1 f3) (origin p2 f3) (destin p2 f1) (origin p3 f2) (destin p3 f3)
+         (vip p2))
+  (:goal (forall (?p - passenger) (served ?p))))

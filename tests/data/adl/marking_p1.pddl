@@ -1,0 +1,5 @@
+(define (problem marking-p1)
+  (:domain marking)
+  (:objects n1 n2 n3 n4 - node)
+  (:init (edge n1 n2) (edge n2 n3) (edge n3 n4) (edge n2 n4) (source n1))
+  (:goal (and (marked n4))))

@@ -1,0 +1,5 @@
+(define (problem negation-p1)
+  (:domain negation)
+  (:objects a b - item)
+  (:init (p a))
+  (:goal (and (q a) (q b))))

@@ -1,0 +1,6 @@
+(define (problem rooms-p1)
+  (:domain rooms)
+  (:objects ann bob - person hall kitchen study - room)
+  (:init (in ann hall) (in bob study) (lit hall)
+         (door hall kitchen) (door kitchen hall) (door hall study) (door study hall))
+  (:goal (and (in ann study) (in bob kitchen))))

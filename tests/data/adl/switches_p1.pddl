@@ -1,0 +1,5 @@
+(define (problem switches-p1)
+  (:domain switches)
+  (:objects s1 s2 - switch l1 l2 l3 - lamp)
+  (:init (wired s1 l1) (wired s1 l2) (wired s2 l3))
+  (:goal (and (broken l1) (on l3))))

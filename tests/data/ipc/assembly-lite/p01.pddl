@@ -1,0 +1,11 @@
+(define (problem assem-x-1)
+  (:domain assembly)
+  (:objects frob bolt nut jig - assembly
+            wrench - resource)
+  (:init (available bolt) (available nut) (available jig)
+         (requires frob wrench)
+         (part-of bolt frob) (part-of nut frob)
+         (transient-part jig frob)
+         (assemble-order jig bolt frob)
+         (assemble-order bolt nut frob))
+  (:goal (complete frob)))

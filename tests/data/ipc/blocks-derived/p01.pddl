@@ -1,0 +1,5 @@
+(define (problem blocks-derived-4)
+  (:domain blocks-derived)
+  (:objects a b c d - block)
+  (:init (ontable a) (ontable b) (on c a) (ontable d))
+  (:goal (and (above a d) (above c b) (ontable b))))

@@ -1,0 +1,11 @@
+(define (problem mixed-f3-p3-u0-v1-d0-a0-n1-A0-B0-N0-F0)
+  (:domain miconic)
+  (:objects p0 p1 p2 - passenger
+            f0 f1 f2 - floor)
+  (:init (above f0 f1) (above f0 f2) (above f1 f2)
+         (origin p0 f1) (destin p0 f2)
+         (origin p1 f2) (destin p1 f0) (vip p1)
+         (origin p2 f0) (destin p2 f1)
+         (no-access p0 f0)
+         (lift-at f0))
+  (:goal (forall (?p - passenger) (served ?p))))

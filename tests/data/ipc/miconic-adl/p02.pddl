@@ -1,0 +1,11 @@
+(define (problem mixed-f4-p3-u0-v0-d0-a0-n0-A0-B0-N0-F0)
+  (:domain miconic)
+  (:objects p0 p1 p2 - passenger
+            f0 f1 f2 f3 - floor)
+  (:init (above f0 f1) (above f0 f2) (above f0 f3)
+         (above f1 f2) (above f1 f3) (above f2 f3)
+         (origin p0 f3) (destin p0 f1)
+         (origin p1 f0) (destin p1 f2)
+         (origin p2 f3) (destin p2 f0)
+         (lift-at f1))
+  (:goal (and (served p0) (served p1) (served p2))))

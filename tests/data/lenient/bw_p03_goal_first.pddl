@@ -1,0 +1,18 @@
+; :goal before :init
+(define (problem blocksworld-03)
+  (:domain blocksworld)
+  (:objects
+    a b c - block)
+  (:goal
+    (and
+      (on a b)
+      (on b c)
+      (ontable c)))
+  (:init
+    (ontable a)
+    (ontable b)
+    (ontable c)
+    (clear a)
+    (clear b)
+    (clear c)
+    (handempty)))
