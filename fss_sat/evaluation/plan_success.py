@@ -82,11 +82,7 @@ class PlanScorer:
 
 
 def make_planner(timeout: float):
-    """A `fss_sat.planning.Planner`, or `InputError` when the planning extra is missing."""
-    import importlib.util
-
-    if any(importlib.util.find_spec(m) is None for m in ("unified_planning", "up_pyperplan")):
-        raise InputError("plan success needs unified-planning and up-pyperplan: pip install 'fss_sat[planning]'")
+    """A `fss_sat.planning.Planner` (which raises `InputError` when the planning extra is missing)."""
     if not timeout > 0:
         raise InputError(f"plan timeout must be positive, got {timeout}")
     from fss_sat.planning import Planner
