@@ -2,21 +2,28 @@
 uses, how big it grounds, how fast we ground and compile it, Fast Downward's translator on the
 same files, and how close our constraints come to the reachable states. Markdown table.
 
-Run: python benchmarks/bench_domains.py [--quick] [--repeats 3] [--cap 200000] [--only NAME ...] [--json OUT]
+Run: python benchmarks/bench_domains.py [--quick] [--generated] [--repeats 3] [--cap 200000] [--only NAME ...] [--json OUT]
+
+`--generated` runs instead the large generated problems of `bench_grounding.py` (grid worlds,
+logistics, blocksworld 30 and 100, gripper 100: 1,000 to 10,000 atoms), written to files so
+that Fast Downward reads the same text.
 
 Columns:
-- features: STRIPS/ADL and the constructs used (`tests/fd_oracle.py: pddl_features`); `undeclared:`
+- PDDL: STRIPS/ADL and the constructs used (`tests/fd_oracle.py: pddl_features`); `undeclared:`
   lists requirement flags the constructs need but the domain does not declare.
-- actions: ground actions; reachable: BFS states (`>CAP` past the cap).
+- atoms: features (every type-consistent grounding of a fluent predicate).
+- actions: ground actions (relaxed-reachable); reachable: BFS states (`>CAP` past the cap).
 - ground s: `load_task`; compile s: `compile_task` with the default rules (co-occurrence from the
   BFS, skipped past the cap) and with `static,invariants` only; clauses: the default encoding.
 - FD s: wall time of `python -m fast_downward.translate` on the same files (a subprocess,
   interpreter start-up included).
 - FD pairs missed: FD's mutex pairs (every variable and mutex group of its SAS+ task) that are
-  jointly satisfiable under our lifted rules alone (`static,invariants,cycles`, no cooc).
-- models s+i / s+i+cooc: feature-projected models of `static,invariants` and of
-  `static,invariants,cooc`, and their ratio to the reachable states (1x = complete); exact on the
-  compiled decision diagram, `>=N` when only enumeration up to N was affordable.
+  jointly satisfiable under our lifted rules alone, no cooc: `static,invariants,cycles` and
+  with `h2` added.
+- models s+i / +cooc / +h2: feature-projected models of `static,invariants`, of
+  `static,invariants,cooc` and of `static,invariants,h2`, and their ratio to the reachable
+  states (1x = complete); exact on the compiled decision diagram, `>=N` when only enumeration
+  up to N was affordable.
 
 Times are medians of `--repeats` runs (1 with `--quick`, which also takes only each domain's
 first problem and caps BFS at 20,000 states). A domain that fails to load gets its error in the row.
@@ -42,9 +49,25 @@ IPC = ROOT / "tests" / "data" / "ipc"
 SHIPPED = ROOT / "domains"
 
 HEADER = (
-    "| problem | features | actions | reachable | ground s | compile s (default / s+i) | clauses | FD s "
-    "| FD pairs missed (s+i+cycles) | models s+i | models s+i+cooc |"
+    "| problem | PDDL | atoms | actions | reachable | ground s | compile s (default / s+i) | clauses | FD s "
+    "| FD pairs missed (s+i+cycles / +h2) | models s+i | models +cooc | models +h2 |"
 )
+RULE = "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+
+
+def generated(work: Path) -> list[tuple[str, Path, Path]]:
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import bench_grounding
+
+    out = []
+    for k, (name, make) in enumerate(bench_grounding.problems(quick=False)):
+        domain, problem = make()
+        d = work / f"gen{k}"
+        d.mkdir(parents=True, exist_ok=True)
+        (d / "domain.pddl").write_text(domain)
+        (d / "p01.pddl").write_text(problem)
+        out.append((name.replace(" ", "-").replace(",", ""), d / "domain.pddl", d / "p01.pddl"))
+    return out
 
 
 def problems(quick: bool, only: list[str]) -> list[tuple[str, Path, Path]]:
@@ -107,7 +130,7 @@ def row(label: str, dpath: Path, ppath: Path, args, work: Path) -> dict:
     r: dict = {"problem": label}
     f = fd_oracle.pddl_features(dpath.read_text(), ppath.read_text())
     used = [u for u in f["used"] if u != "typing"]
-    r["features"] = f["class"] + (": " + ", ".join(used) if used else "") + (
+    r["pddl"] = f["class"] + (": " + ", ".join(used) if used else "") + (
         "; undeclared: " + " ".join(f["undeclared"]) if f["undeclared"] else "")
     sas = None
     try:
@@ -123,6 +146,7 @@ def row(label: str, dpath: Path, ppath: Path, args, work: Path) -> dict:
             r["error"] = short(exc)
             return r
     r["ground_s"] = f"{secs:.3f}"
+    r["atoms"] = f"{task.n_features:,}"
     r["actions"] = f"{len(task.actions):,}"
     space = None
     try:
@@ -147,15 +171,18 @@ def row(label: str, dpath: Path, ppath: Path, args, work: Path) -> dict:
         try:
             from pysat.solvers import Solver
 
-            lifted = compile_task(task, rules="static,invariants,cycles")
             pairs = [(a, b) for a, b in fd_oracle.mutex_pairs(fd_oracle.fd_groups(sas)) if a in task.index and b in task.index]
-            with Solver(name="m22", bootstrap_with=[list(c) for c in lifted.clauses]) as s:
-                missed = sum(1 for a, b in pairs if s.solve(assumptions=[lifted.var(a), lifted.var(b)]))
-            r["fd_missed"] = f"{missed} / {len(pairs)}"
+            missed = []
+            for rules in ("static,invariants,cycles", "static,invariants,cycles,h2"):
+                lifted = compile_task(task, rules=rules)
+                with Solver(name="m22", bootstrap_with=[list(c) for c in lifted.clauses]) as s:
+                    missed.append(sum(1 for a, b in pairs if s.solve(assumptions=[lifted.var(a), lifted.var(b)])))
+            r["fd_missed"] = f"{missed[0]} / {missed[1]} of {len(pairs)}"
         except Exception as exc:
             r["fd_missed"] = f"error: {short(exc, 60)}"
     cap = max(args.model_cap, (n or 0) + 1)
-    for key, rules in (("models_si", "static,invariants"), ("models_sic", "static,invariants,cooc")):
+    for key, rules in (("models_si", "static,invariants"), ("models_sic", "static,invariants,cooc"),
+                       ("models_sih", "static,invariants,h2")):
         if rules.endswith("cooc") and space is None:
             r[key] = "– (no BFS)"
             continue
@@ -169,10 +196,10 @@ def row(label: str, dpath: Path, ppath: Path, args, work: Path) -> dict:
 
 def markdown(r: dict) -> str:
     if "error" in r:
-        return (f"| {r['problem']} | {r['features']} | – | – | load_task failed: {r['error']} | – | – "
-                f"| {r.get('fd_s', '–')} | – | – | – |")
-    cols = ("features", "actions", "reachable", "ground_s", "compile_s", "clauses", "fd_s", "fd_missed",
-            "models_si", "models_sic")
+        return (f"| {r['problem']} | {r.get('pddl', '?')} | – | – | – | load_task failed: {r['error']} | – | – "
+                f"| {r.get('fd_s', '–')} | – | – | – | – |")
+    cols = ("pddl", "atoms", "actions", "reachable", "ground_s", "compile_s", "clauses", "fd_s", "fd_missed",
+            "models_si", "models_sic", "models_sih")
     return "| " + " | ".join([r["problem"], *(str(r.get(c, "–")) for c in cols)]) + " |"
 
 
@@ -183,19 +210,21 @@ def main() -> None:
     ap.add_argument("--cap", type=int, default=None, help="BFS state cap; default 200,000, 20,000 with --quick")
     ap.add_argument("--model-cap", type=int, default=100_000, help="enumeration cap when the diagram is too big")
     ap.add_argument("--only", nargs="*", default=[], help="domain names to run (default: all)")
+    ap.add_argument("--generated", action="store_true", help="the large generated problems instead")
     ap.add_argument("--json", type=Path, default=None, help="also write the rows as JSON")
     args = ap.parse_args()
     args.repeats = args.repeats or (1 if args.quick else 3)
     args.cap = args.cap or (20_000 if args.quick else 200_000)
     rows = []
     print(HEADER)
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print(RULE)
     with tempfile.TemporaryDirectory(prefix="bench-domains-") as tmp:
-        for label, dpath, ppath in problems(args.quick, args.only):
+        todo = generated(Path(tmp) / "generated") if args.generated else problems(args.quick, args.only)
+        for label, dpath, ppath in todo:
             try:
                 r = row(label, dpath, ppath, args, Path(tmp))
             except Exception as exc:  # never let one domain stop the table
-                r = {"problem": label, "features": "?", "error": short(exc)}
+                r = {"problem": label, "pddl": "?", "error": short(exc)}
             rows.append(r)
             print(markdown(r), flush=True)
     if args.json:

@@ -1,15 +1,14 @@
-"""Grounding time: the cross product of parameter types vs the relaxed-reachability grounder.
+"""Grounding time: the cross product of parameter types against the relaxed-reachability grounder.
 
 For generated large problems (grid worlds, logistics, blocksworld, gripper) prints a markdown
 table: objects, schemas, cross-product candidates (the product of the parameter type sizes,
-summed over schemas), ground actions the cross-product grounder keeps, the relaxed-reachable
-ones, and medians over `--repeats` of: `load_task` (parse, features, cross-product grounding),
-the cross-product grounding alone (`load._ground_actions` on the arguments `load_task` passes
-it), `relaxed_groundings` alone, and the grounding once wired (`relaxed_groundings`, then
-load.py's `_instantiate` and `assemble` on its bindings, then `relaxed_prune`). The speed-up
-is cross-product grounding over wired grounding. Times are CPU seconds (`time.process_time`).
-Each row first checks that the wired
-grounding gives exactly the relaxed-reachable ground actions of `task.actions`, in order.
+summed over schemas), ground actions of the cross product (`load_task(...,
+reachable_only=False)`: every binding whose static preconditions hold), the relaxed-reachable
+ones (`load_task`'s default), medians over `--repeats` of `load_task` both ways and of the
+relaxed fixpoint alone (`relaxed_groundings`). The speed-up is the cross-product load over the
+default load. Times are CPU seconds (`time.process_time`). Each row first checks that the
+default's ground actions are exactly the relaxed-reachable ones of the cross product, in order
+(a counting fixpoint written here).
 
 Run: python benchmarks/bench_grounding.py [--repeats 3] [--quick]
 """
@@ -24,13 +23,9 @@ import statistics
 import time
 from collections.abc import Callable
 
-from unittest import mock
-
 from fss_sat import load_task
 from fss_sat.domain import Task
-from fss_sat.domain import load as L
-from fss_sat.domain.ground import relaxed_groundings, relaxed_prune
-from fss_sat.domain.instantiate import assemble
+from fss_sat.domain.ground import relaxed_groundings
 from fss_sat.problems.blocksworld import blocksworld_domain, blocksworld_problem
 from fss_sat.problems.gripper import gripper_domain, gripper_problem
 
@@ -227,73 +222,30 @@ def _medians(fs: list[Callable[[], object]], repeats: int) -> list[float]:
     return [statistics.median(ts) for ts in times]
 
 
-def _capture(domain: str, problem: str) -> tuple[Task, tuple, list]:
-    """`load_task`, with the arguments load.py passes to its cross-product grounder and the
-    lifted `:derived` rules."""
-    seen: dict = {}
-    lift, ground = L._lift, L._ground_actions
-
-    def spy_lift(dtree, lifter, axioms=None):
-        seen["lifted"] = out = lift(dtree, lifter, axioms)
-        return out
-
-    def spy_ground(*args):
-        seen["args"] = args
-        return ground(*args)
-
-    with mock.patch.object(L, "_lift", spy_lift), mock.patch.object(L, "_ground_actions", spy_ground):
-        t = load_task(domain, problem)
-    return t, seen["args"], seen["lifted"][1]
-
-
-def wired_ground_actions(args: tuple, init_atoms: list, init: tuple[int, ...], rules: list) -> tuple:
-    """What load.py's grounding becomes once wired: the relaxed bindings instantiated and
-    assembled as before, then `relaxed_prune`."""
-    schemas, objects, object_types, types, pred_map, index, static_true, dpath, grounder, action_pos = args
-    binds = relaxed_groundings(schemas, objects, object_types, types, pred_map, init_atoms, static_true, rules)
-    where = dict(action_pos or {})
-    for s in schemas:
-        where.setdefault(s.name, dpath)
-    instances, cache = [], {}
-    for s, bs in zip(schemas, binds):
-        var_pos = {v: i for i, (v, _) in enumerate(s.params)}
-        dynamic = [lit for lit in s.precondition if lit.atom.predicate != "="
-                   and (pred_map[lit.atom.predicate].fluent or pred_map[lit.atom.predicate].derived)]
-        for b in bs:
-            inst = L._instantiate(s, list(b), var_pos, dynamic, grounder, where[s.name], cache)
-            if inst is not None:
-                instances.append(inst)
-    rank = {name: i for i, name in enumerate(where)}
-    return relaxed_prune(assemble(instances, rank, {o: i for i, o in enumerate(objects)}, where), init)
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--quick", action="store_true", help="small problems, for a smoke test")
     args = ap.parse_args()
     print("| problem | objects | schemas | cross-product candidates | ground actions (cross product) "
-          "| relaxed-reachable | load_task (s) | cross-product grounding (s) | relaxed grounder (s) "
-          "| wired: relaxed + instantiate (s) | speed-up |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+          "| relaxed-reachable | load_task, cross product (s) | load_task (s) | relaxed fixpoint alone (s) "
+          "| speed-up |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, make in problems(args.quick):
         domain, problem = make()
-        t, gargs, rules = _capture(domain, problem)
-        schemas, objects, object_types, types, pred_map, _, static_true = gargs[:7]
-        init_atoms = [t.atoms[i] for i in t.init]
-        inputs = (schemas, objects, object_types, types, pred_map, init_atoms, static_true, rules)
-        wired = wired_ground_actions(gargs, init_atoms, t.init, rules)
-        assert [(a.name, a.args) for a in wired] == reachable_actions(t), f"{name}: differs from the oracle"
-        assert wired == relaxed_prune(t.actions, t.init), f"{name}: ground actions differ"
-        t_load, t_cross, t_mine, t_wired = _medians([
+        full = load_task(domain, problem, reachable_only=False)
+        t = load_task(domain, problem)
+        assert [(a.name, a.args) for a in t.actions] == reachable_actions(full), f"{name}: differs from the oracle"
+        rules = () if not any(p.derived for p in full.predicates) else None
+        t_cross, t_load, t_fix = _medians([
+            lambda: load_task(domain, problem, reachable_only=False),
             lambda: load_task(domain, problem),
-            lambda: L._ground_actions(*gargs),
-            lambda: relaxed_groundings(*inputs),
-            lambda: wired_ground_actions(gargs, init_atoms, t.init, rules),
+            lambda: relaxed_groundings(*_inputs(full), rules),
         ], args.repeats)
-        cand = sum(math.prod(len(t.objects_of(ty)) for _, ty in s.params) for s in t.schemas)
-        print(f"| {name} | {len(t.objects)} | {len(t.schemas)} | {cand:,} | {len(t.actions):,} | {len(wired):,} "
-              f"| {t_load:.3f} | {t_cross:.3f} | {t_mine:.3f} | {t_wired:.3f} | {t_cross / t_wired:.1f}x |", flush=True)
+        cand = sum(math.prod(len(full.objects_of(ty)) for _, ty in s.params) for s in full.schemas)
+        print(f"| {name} | {len(full.objects)} | {len(full.schemas)} | {cand:,} | {len(full.actions):,} "
+              f"| {len(t.actions):,} | {t_cross:.3f} | {t_load:.3f} | {t_fix:.3f} | {t_cross / t_load:.1f}x |",
+              flush=True)
 
 
 if __name__ == "__main__":

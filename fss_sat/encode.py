@@ -205,7 +205,15 @@ def compile_task(
     rules: str | Sequence[str] | None = None,
     cooc_states: Any = None,
     config: ConstraintConfig | None = None,
+    progress: Any = None,
 ) -> Encoding:
-    """Derive and encode: the task's hard constraints as an `Encoding`."""
+    """Derive and encode: the task's hard constraints as an `Encoding` (`progress`: see
+    `derive_constraints`; the last stage is `encoding`)."""
     cfg = config or ConstraintConfig()
-    return encode(task, derive_constraints(task, rules=rules, cooc_states=cooc_states, config=cfg), cfg)
+    cons = derive_constraints(task, rules=rules, cooc_states=cooc_states, config=cfg, progress=progress)
+    if progress is not None:
+        progress("encoding", 0, 1)
+    enc = encode(task, cons, cfg)
+    if progress is not None:
+        progress("encoding", 1, 1)
+    return enc

@@ -119,8 +119,15 @@ class StateSpace:
         config: StateSpaceConfig | None = None,
         max_states: int | None = None,
         progress: Callable[[int, int | None], None] | None = None,
+        forecast: bool = False,
     ) -> StateSpace:
-        """BFS from the initial state.
+        """BFS from the initial state; past `max_states` states a `StateSpaceError`.
+
+        With `forecast`, it also stops (same error) as soon as the layers grow fast enough that
+        the next layer would pass the cap: the states so far plus the last layer times its
+        growth over the layer before. That saves computing the layer that passes it, for
+        callers that only use a complete BFS (`cooc`); it can stop a BFS whose layers would
+        have shrunk in time, never one that passes the cap.
 
         `progress(n, None)` is called after each layer with the number of states found so far
         (the total is unknown until the search ends); the library itself never prints.
@@ -162,6 +169,11 @@ class StateSpace:
             if total > cap:
                 raise StateSpaceError(
                     f"{task.name}: more than {cap} reachable states (max_states); "
+                    "raise the cap or use constraint-based methods"
+                )
+            if forecast and cand.shape[0] > frontier.shape[0] and total + cand.shape[0] ** 2 / frontier.shape[0] > cap:
+                raise StateSpaceError(
+                    f"{task.name}: BFS forecast to pass {cap} reachable states (max_states) at depth {level + 1}; "
                     "raise the cap or use constraint-based methods"
                 )
             layers.append(cand)

@@ -184,3 +184,54 @@ def test_compile_with_observed_cooc_states(tmp_path):
 def test_unknown_rule_raises():
     with pytest.raises(InputError, match="unknown rule 'nope'"):
         derive_constraints(task("tables", "p01"), rules="nope")
+
+
+def test_strongly_connected_components_against_mutual_reachability():
+    import random
+
+    from fss_sat.constraints.cycles import strongly_connected
+
+    rng = random.Random(0)
+    for _ in range(300):
+        nodes = [f"n{i}" for i in range(rng.randint(1, 8))]
+        edges = {(u, v) for u in nodes for v in nodes if u != v and rng.random() < 0.25}
+        reach = {u: {u} for u in nodes}
+        changed = True
+        while changed:  # transitive closure by rounds
+            changed = False
+            for u, v in edges:
+                if reach[v] - reach[u]:
+                    reach[u] |= reach[v]
+                    changed = True
+        expected, seen = [], set()
+        for u in nodes:
+            if u not in seen:
+                comp = tuple(v for v in nodes if v in reach[u] and u in reach[v])
+                seen |= set(comp)
+                if len(comp) >= 2:
+                    expected.append(comp)
+        assert strongly_connected(nodes, edges) == expected
+
+
+def test_cycle_bans_skip_edges_no_cycle_can_use():
+    """An untyped key/place relation is acyclic but bipartite in its possible edges: no ban."""
+    from fss_sat import load_task
+    from fss_sat.constraints.derive import derive_constraints
+
+    domain = """(define (domain kp) (:requirements :strips)
+      (:predicates (key ?k) (place ?p) (at ?k ?p) (link ?p ?q))
+      (:action move :parameters (?k ?p ?q)
+        :precondition (and (key ?k) (place ?p) (place ?q) (link ?p ?q) (at ?k ?p))
+        :effect (and (at ?k ?q) (not (at ?k ?p)))))"""
+    problem = """(define (problem kp1) (:domain kp) (:objects k1 k2 p1 p2 p3)
+      (:init (key k1) (key k2) (place p1) (place p2) (place p3) (link p1 p2) (link p2 p3) (link p3 p1)
+             (at k1 p1) (at k2 p2)) (:goal (and (at k1 p3))))"""
+    from fss_sat.constraints.cycles import candidate_relations, prove_acyclic
+
+    t = load_task(domain, problem)
+    sound = derive_constraints(t, rules="static,invariants")
+    assert [p for p, _ in candidate_relations(t)] == ["at"]  # link is static
+    assert prove_acyclic(t, "at", t.objects, sound) is None  # proved acyclic ...
+    cons = derive_constraints(t, rules="static,invariants,cycles")
+    assert not [c for c in cons if c.kind == "acyclic"]  # ... and needs no ban: keys -> places only
+    assert [c.atoms for c in cons if c.rule == "acyclic(at)"] == [tuple(f"at({o},{o})" for o in t.objects)]

@@ -153,15 +153,19 @@ def test_unsupported_constructs_are_named(name, pattern):
         ("unsupported_when.pddl", ["push(a)"], 2),
         # (forall (?y) (dirty ?y)) fails on b: the action never applies
         ("unsupported_forall.pddl", [], 1),
-        # (or (dirty ?x) (clean ?x)): go(a) by the static disjunct, go(b) only once clean(b) holds
+        # (or (dirty ?x) (clean ?x)): go(a) by the static disjunct, go(b) only once clean(b)
+        # holds, which nothing reachable makes true (so only the cross product keeps it)
         ("unsupported_or.pddl", ["go(a)", "go(b)"], 2),
     ],
 )
 def test_adl_constructs_once_refused_now_load(name, actions, n_states):
     from fss_sat import StateSpace
 
+    full = load_task(DATA / name, DATA / "unsupported_problem.pddl", reachable_only=False)
+    assert [str(a) for a in full.actions] == actions
+    assert StateSpace.build(full).n_states == n_states
     t = load_task(DATA / name, DATA / "unsupported_problem.pddl")
-    assert [str(a) for a in t.actions] == actions
+    assert [str(a) for a in t.actions] == [a for a in actions if a != "go(b)" or name != "unsupported_or.pddl"]
     assert StateSpace.build(t).n_states == n_states
 
 

@@ -6,7 +6,7 @@ positive preconditions are reachable in the delete relaxation, by a fixpoint ove
 action and its positive condition are reached). For conjunctive tasks (one schema per action,
 no hidden parameters, no derived predicates) the grounder's reached bindings must be exactly
 those actions, in order; for ADL tasks they must cover them, and instantiating the bindings the
-way load.py will (`_instantiate`, `assemble`, then `relaxed_prune`) must give exactly the
+way load.py does (`_instantiate`, `assemble`, then `relaxed_prune`) must give exactly the
 oracle's ground actions, byte for byte and in order.
 """
 
@@ -30,8 +30,7 @@ from conftest import DATA, ROOT, problem_paths, shipped_problems, task
 from fss_sat import load_task
 from fss_sat.domain import GroundAction, Task
 from fss_sat.domain import load as L
-from fss_sat.domain.ground import relaxed_exploration, relaxed_groundings, relaxed_prune
-from fss_sat.domain.instantiate import assemble
+from fss_sat.domain.ground import relaxed_exploration, relaxed_prune
 from fss_sat.errors import FssSatError
 
 # ---------------------------------------------------------------- oracle and wiring
@@ -86,47 +85,15 @@ def _check(t: Task) -> None:
         assert set(rs) <= set(bs) and list(bs) == sorted(bs, key=lambda b: [t.objects.index(o) for o in b])
 
 
-def _load_wired(domain, problem) -> tuple[Task, tuple[GroundAction, ...]]:
-    """`load_task`, and the ground actions load.py gets when it instantiates the grounder's
-    bindings in place of the cross product, then prunes with `relaxed_prune`."""
-    seen: dict = {}
-    lift, ground = L._lift, L._ground_actions
-
-    def spy_lift(dtree, lifter, axioms=None):
-        seen["lifted"] = out = lift(dtree, lifter, axioms)
-        return out
-
-    def spy_ground(*args):
-        seen["args"] = args
-        return ground(*args)
-
-    with mock.patch.object(L, "_lift", spy_lift), mock.patch.object(L, "_ground_actions", spy_ground):
-        t = load_task(domain, problem)
-    rules = seen["lifted"][1]
-    schemas, objects, object_types, types, pred_map, index, static_true, dpath, grounder, action_pos = seen["args"]
-    init_atoms = [t.atoms[i] for i in t.init]
-    binds = relaxed_groundings(schemas, objects, object_types, types, pred_map, init_atoms, static_true, rules)
-    where = dict(action_pos or {})
-    for s in schemas:
-        where.setdefault(s.name, dpath)
-    instances, cache = [], {}
-    for s, bs in zip(schemas, binds):
-        var_pos = {v: i for i, (v, _) in enumerate(s.params)}
-        kinds = {p.name: p.fluent or p.derived for p in pred_map.values()}
-        dynamic = [lit for lit in s.precondition if lit.atom.predicate != "=" and kinds[lit.atom.predicate]]
-        for b in bs:
-            inst = L._instantiate(s, list(b), var_pos, dynamic, grounder, where[s.name], cache)
-            if inst is not None:
-                instances.append(inst)
-    rank = {name: i for i, name in enumerate(where)}
-    wired = assemble(instances, rank, {o: i for i, o in enumerate(objects)}, where)
-    return t, relaxed_prune(wired, t.init)
-
-
-def _check_wired(domain, problem) -> Task:
-    t, wired = _load_wired(domain, problem)
-    assert wired == tuple(_oracle(t.actions, t.init)[0]), t.name
-    return t
+def _check_wired(domain, problem) -> tuple[Task, Task]:
+    """`load_task` with every type-consistent binding (the cross product, the oracle's input)
+    and by default (relaxed grounding, wired): the default's ground actions must be exactly the
+    relaxed-reachable ones of the cross product, in order."""
+    full = load_task(domain, problem, reachable_only=False)
+    t = load_task(domain, problem)
+    assert t.actions == tuple(_oracle(full.actions, full.init)[0]), t.name
+    assert (t.atoms, t.init, t.static_atoms, t.goal) == (full.atoms, full.init, full.static_atoms, full.goal)
+    return full, t
 
 
 # ---------------------------------------------------------------- shipped and test data
@@ -134,9 +101,9 @@ def _check_wired(domain, problem) -> Task:
 
 @pytest.mark.parametrize("domain,problem", shipped_problems())
 def test_shipped_problems(domain, problem):
-    t = task(domain, problem)
-    _check(t)
-    assert _check_wired(*problem_paths(domain, problem)).actions == t.actions
+    full, wired = _check_wired(*problem_paths(domain, problem))
+    _check(full)
+    assert wired.actions == task(domain, problem).actions
 
 
 def _data_pairs() -> list[tuple[Path, Path]]:
@@ -162,7 +129,7 @@ def test_every_loadable_problem_under_tests_data():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             try:
-                t = _check_wired(d, p)
+                t, _ = _check_wired(d, p)
             except FssSatError:
                 continue  # bad_* and unsupported_* files are refused by the loader by design
             _check(t)
@@ -290,7 +257,8 @@ def test_random_tasks(adl):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                _check(t := _check_wired(domain, problem))
+                t, _ = _check_wired(domain, problem)
+                _check(t)
         except FssSatError:
             continue  # the generator may write PDDL the loader refuses
         checked += 1
@@ -303,7 +271,7 @@ def test_benchmark_generators():
     bench = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(bench)
     for _, make in bench.problems(quick=True):
-        t = _check_wired(*make())
+        t, _ = _check_wired(*make())
         _check(t)
         assert [(a.name, a.args) for a in _oracle(t.actions, t.init)[0]] == bench.reachable_actions(t)
 
@@ -364,3 +332,70 @@ def test_deterministic_across_runs_and_hash_seeds():
         for seed in ("1", "2")
     }
     assert runs == {_fingerprint() + "\n"}
+
+
+# ---------------------------------------------------------------- arithmetic grounding of simple schemas
+
+
+def _both_paths(domain, problem) -> tuple[Task, Task]:
+    """`load_task` with simple schemas ground by `indexer` (the default) and by the generic
+    `Instance` path, both ways of grounding (relaxed and cross product)."""
+    out = []
+    for reachable_only in (True, False):
+        fast = load_task(domain, problem, reachable_only=reachable_only)
+        with mock.patch.object(L, "_ARITHMETIC", False):
+            slow = load_task(domain, problem, reachable_only=reachable_only)
+        assert fast.actions == slow.actions, fast.name
+        out.append(fast)
+    return out[0], out[1]
+
+
+def test_arithmetic_grounding_equals_the_generic_path():
+    checked = simple = 0
+    pairs = [problem_paths(d, p) for d, p in shipped_problems()] + _data_pairs()
+    for d, p in pairs:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                t, _ = _both_paths(d, p)
+            except FssSatError:
+                continue
+        checked += 1
+        simple += any(not s.cond_effects and not s.n_hidden for s in t.schemas)
+    rng = random.Random(7)
+    for adl in (False, True):
+        for _ in range(40):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                try:
+                    _both_paths(*_random_pddl(rng, adl))
+                except FssSatError:
+                    continue
+            checked += 1
+    assert checked >= 80 and simple >= 30, (checked, simple)
+
+
+def test_feature_indexer_matches_the_feature_order():
+    from fss_sat.domain.indexer import FeatureIndexer
+    from fss_sat.domain.model import LiftedAtom
+
+    import numpy as np
+
+    for d, p in [("hanoi", "p05"), ("tables", "p03")]:
+        t = task(d, p)
+        ix = FeatureIndexer(t.predicates, t.objects, t.objects_of)
+        assert ix.n_features == t.n_features
+        for pred in dict.fromkeys(a.predicate for a in t.atoms):
+            rows = [i for i, a in enumerate(t.atoms) if a.predicate == pred]
+            arity = len(t.atoms[rows[0]].args)
+            ids = np.array([[t.objects.index(o) for o in t.atoms[i].args] for i in rows], dtype=np.int64)
+            lifted = LiftedAtom(pred, tuple(f"?v{j}" for j in range(arity)))
+            got = ix.indices(lifted, {f"?v{j}": j for j in range(arity)}, ids.reshape(len(rows), arity))
+            assert got.tolist() == rows
+        # an object of the wrong type is not type-consistent: -1
+        pred = next(p for p in t.predicates if p.fluent and p.arity)
+        wrong = [i for i, o in enumerate(t.objects) if o not in t.objects_of(pred.params[0][1])]
+        if wrong:
+            lifted = LiftedAtom(pred.name, tuple(f"?v{j}" for j in range(pred.arity)))
+            row = np.array([[wrong[0]] * pred.arity], dtype=np.int64)
+            assert ix.indices(lifted, {f"?v{j}": j for j in range(pred.arity)}, row).tolist() == [-1]

@@ -599,13 +599,17 @@ TOUCH = """(define (domain touch)
 
 def test_parameter_bindings_match_a_naive_oracle(tmp_path):
     """Objects per parameter and never-equal pairs agree with a brute-force computation, and
-    relaxed reachability prunes beyond the loader's static pruning: `touch(o1,o1)` is a ground
-    action, but `q(o1)` is never reachable, so `?x` and `?y` are never equal."""
+    relaxed reachability prunes beyond static pruning: `touch(o1,o1)` passes the static checks
+    (the cross product keeps it), but `q(o1)` is never reachable, so the loader drops it and
+    `?x` and `?y` are never equal."""
     from fss_sat.constraints.bindings import relaxed_reachable_actions, schema_bindings
 
     touch = _load(tmp_path, TOUCH, """(define (problem touch-1) (:domain touch)
       (:objects o1 o2 - thing) (:init (p o1) (q o2)) (:goal (and)))""")
-    assert "touch(o1,o1)" in {str(a) for a in touch.actions}
+    assert "touch(o1,o1)" not in {str(a) for a in touch.actions}
+    full = load_task(touch.domain_text, touch.problem_text, reachable_only=False)
+    assert "touch(o1,o1)" in {str(a) for a in full.actions}
+    assert schema_bindings(full)["touch"] == schema_bindings(touch)["touch"]
     b = schema_bindings(touch)["touch"]
     assert b.objects == (("o1",), ("o2",)) and b.distinct == ((0, 1),) and b.count == 1
 

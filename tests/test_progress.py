@@ -51,7 +51,20 @@ def test_check_reports_its_stages(capsys):
     rep = check(task("blocksworld", "p04"), rules="static,invariants", progress=cb)
     assert rep.complete is False
     stages = list(dict.fromkeys(stage for stage, _, _ in cb))
-    assert stages == ["BFS", "deriving constraints", "compiling", "counting models", "spurious model"]
+    assert stages == ["BFS", "deriving constraints", "static", "invariants", "compiling", "counting models", "spurious model"]
+    assert capsys.readouterr() == ("", "")
+
+
+def test_compile_task_reports_every_rule_and_the_cooc_bfs(capsys):
+    from fss_sat.encode import compile_task
+
+    cb = Calls()
+    compile_task(task("blocksworld", "p04"), rules="static,invariants,h2,cooc,cycles", progress=cb)
+    stages = list(dict.fromkeys(stage for stage, _, _ in cb))
+    assert stages == ["static", "invariants", "h2", "cooc BFS", "cycles", "encoding"]
+    bfs = [done for stage, done, _ in cb if stage == "cooc BFS"]
+    assert bfs == sorted(bfs) and bfs[-1] == 125  # every reachable state of blocksworld p04
+    assert cb[-1] == ("encoding", 1, 1)
     assert capsys.readouterr() == ("", "")
 
 

@@ -86,3 +86,32 @@ def test_enumeration_is_deterministic():
     a = StateSpace.build(task("tables", "p02"))
     b = StateSpace.build(task("tables", "p02"))
     assert a.words.tobytes() == b.words.tobytes()
+
+
+def test_forecast_stops_before_the_layer_that_passes_the_cap_and_never_otherwise():
+    from fss_sat.problems.blocksworld import blocksworld_domain, blocksworld_problem
+    from fss_sat import load_task
+
+    t = load_task(blocksworld_domain(), blocksworld_problem(9))
+    full, forecast = [], []
+    with pytest.raises(StateSpaceError, match="more than 20000 reachable states"):
+        StateSpace.build(t, max_states=20_000, progress=lambda n, _: full.append(n))
+    with pytest.raises(StateSpaceError, match="forecast to pass 20000 reachable states"):
+        StateSpace.build(t, max_states=20_000, forecast=True, progress=lambda n, _: forecast.append(n))
+    assert forecast == full[: len(forecast)] and len(forecast) < len(full) + 1
+    # the forecast may cut a BFS that would just have fitted (layers shrinking in time) ...
+    a = StateSpace.build(task("blocksworld", "p05"))
+    with pytest.raises(StateSpaceError, match="forecast"):
+        StateSpace.build(task("blocksworld", "p05"), max_states=len(a), forecast=True)
+    # ... but at the cooc rule's default cap it cuts none of the shipped problems' BFS
+    from fss_sat.constraints.base import ConstraintConfig
+    from conftest import shipped_problems
+
+    cap = ConstraintConfig().cooc_max_states
+    for d, p in shipped_problems():
+        try:
+            a = StateSpace.build(task(d, p), max_states=cap)
+        except StateSpaceError:
+            continue
+        b = StateSpace.build(task(d, p), max_states=cap, forecast=True)
+        assert np.array_equal(a.words, b.words), (d, p)

@@ -6,7 +6,7 @@ import sys
 import time
 from pathlib import Path
 
-from fss_sat.cli.common import add_strict_arg, check_output_dir, check_output_path, console
+from fss_sat.cli.common import add_strict_arg, check_output_dir, check_output_path, console, progress_stages, show_progress
 from fss_sat.constraints.base import ConstraintConfig
 from fss_sat.errors import InputError
 from fss_sat.shipped import domains_root
@@ -45,11 +45,14 @@ def run(args) -> int:
     if not (args.domain and args.problem):
         raise InputError("compile needs DOMAIN PROBLEM (or --all)")
     check_output_path(args.output, "WCNF output")
-    task = load_task(args.domain, args.problem, strict=args.strict)
-    cooc = read_states(task, args.cooc_states) if args.cooc_states else None
-    t0 = time.perf_counter()
-    enc = compile_task(task, rules=rules, cooc_states=cooc, config=cfg)
-    elapsed = time.perf_counter() - t0
+    with progress_stages(enabled=show_progress()) as progress:  # bars on a terminal's stderr only
+        progress("grounding", 0, 1)
+        task = load_task(args.domain, args.problem, strict=args.strict)
+        progress("grounding", 1, 1)
+        cooc = read_states(task, args.cooc_states) if args.cooc_states else None
+        t0 = time.perf_counter()
+        enc = compile_task(task, rules=rules, cooc_states=cooc, config=cfg, progress=progress)
+        elapsed = time.perf_counter() - t0
     text = enc.to_wcnf_text()
     write_text(args.output or "-", text)
     _summary(enc, elapsed, stderr=args.output in (None, "-"))

@@ -97,22 +97,83 @@ def prove_acyclic(task: Task, pred: str, nodes: Sequence[str], sound: Sequence[C
 
 
 def cycle_constraints(task: Task, sound: Sequence[Constraint]) -> tuple[Constraint, ...]:
-    """One `acyclic` constraint per relation proved acyclic (see module docstring)."""
+    """`acyclic` constraints for each relation proved acyclic (see module docstring).
+
+    Only edges that can be true count: those the sound constraints fix false (relaxed
+    unreachable) are left out, and so is every edge between two strongly connected components
+    of the remaining edge graph, which no cycle can use. One `acyclic` constraint per component
+    of two or more nodes, so the encodings grow with the edges that can close a cycle, not with
+    all groundings (a bipartite relation such as `at(key,place)` needs none).
+    """
+    fixed_false = {a for c in sound if c.kind == "fixed_false" for a in c.atoms}
     out = []
     for pred, nodes in candidate_relations(task):
         if prove_acyclic(task, pred, nodes, sound) is not None:
             continue
-        atoms = tuple(f"{pred}({u},{v})" for u in nodes for v in nodes if u != v and f"{pred}({u},{v})" in task.index)
         loops = tuple(f"{pred}({u},{u})" for u in nodes if f"{pred}({u},{u})" in task.index)
         if loops:
             out.append(Constraint(f"acyclic({pred})", "fixed_false", f"self-loops of the acyclic relation {pred}", loops))
-        out.append(
-            Constraint(
-                f"acyclic({pred})",
-                "acyclic",
-                f"relation {pred} over {len(nodes)} objects has no cycle in any reachable state (induction over actions)",
-                atoms,
-                tuple(nodes),
+        possible = {
+            (u, v) for u in nodes for v in nodes
+            if u != v and (e := f"{pred}({u},{v})") in task.index and e not in fixed_false
+        }
+        for comp in strongly_connected(nodes, possible):
+            inside = set(comp)
+            atoms = tuple(f"{pred}({u},{v})" for u in comp for v in comp if (u, v) in possible and v in inside)
+            part = "" if len(comp) == len(nodes) else f" of its {len(nodes)} ({len(atoms)} possible edges)"
+            out.append(
+                Constraint(
+                    f"acyclic({pred})",
+                    "acyclic",
+                    f"relation {pred} over {len(comp)} objects{part} has no cycle in any reachable state (induction over actions)",
+                    atoms,
+                    comp,
+                )
             )
-        )
     return tuple(out)
+
+
+def strongly_connected(nodes: Sequence[str], edges: set[tuple[str, str]]) -> list[tuple[str, ...]]:
+    """The strongly connected components of two or more nodes of the graph (`nodes`, `edges`),
+    each in `nodes` order, ordered by their first node (Tarjan's algorithm, iterative)."""
+    succ: dict[str, list[str]] = {u: [] for u in nodes}
+    for u in nodes:
+        succ[u] = [v for v in nodes if (u, v) in edges]
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    on_stack: set[str] = set()
+    stack: list[str] = []
+    comps: list[list[str]] = []
+    for root in nodes:
+        if root in index:
+            continue
+        work = [(root, 0)]
+        while work:
+            u, i = work.pop()
+            if i == 0:
+                index[u] = low[u] = len(index)
+                stack.append(u)
+                on_stack.add(u)
+            if i < len(succ[u]):
+                work.append((u, i + 1))
+                v = succ[u][i]
+                if v not in index:
+                    work.append((v, 0))
+                elif v in on_stack:
+                    low[u] = min(low[u], index[v])
+                continue
+            if low[u] == index[u]:
+                comp = []
+                while True:
+                    w = stack.pop()
+                    on_stack.discard(w)
+                    comp.append(w)
+                    if w == u:
+                        break
+                comps.append(comp)
+            if work:
+                parent = work[-1][0]
+                low[parent] = min(low[parent], low[u])
+    pos = {u: k for k, u in enumerate(nodes)}
+    out = [tuple(sorted(c, key=pos.__getitem__)) for c in comps if len(c) >= 2]
+    return sorted(out, key=lambda c: pos[c[0]])

@@ -9,7 +9,7 @@ encodings stay as they are); `cooc` from observed states is only as sound as the
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -20,6 +20,8 @@ from fss_sat.errors import InputError, StateSpaceError
 
 RULES = ("static", "invariants", "h2", "cooc", "cycles")
 DEFAULT_RULES = ("static", "invariants", "cooc", "cycles")
+
+Progress = Callable[[str, float, float | None], None]  # (stage, done, total or None)
 
 
 def parse_rules(text: str | Sequence[str] | None) -> tuple[str, ...]:
@@ -42,23 +44,34 @@ def derive_constraints(
     cooc_states: np.ndarray | None = None,
     config: ConstraintConfig | None = None,
     reachable: Any = None,
+    progress: Progress | None = None,
 ) -> tuple[Constraint, ...]:
     """Every constraint of the selected rules, deterministic in order and content.
 
     Without `cooc_states`, `cooc` uses the BFS-reachable states and is skipped (not guessed)
-    when there are more than `config.cooc_max_states`. `reachable` saves that BFS when the
+    when there are more than `config.cooc_max_states` (the BFS stops as soon as its layer
+    growth forecasts that: `StateSpace.build(forecast=True)`). `reachable` saves that BFS when the
     caller already ran it: the `StateSpace`, or an int N when BFS stopped past N states.
+
+    `progress(stage, done, total)` is called as each rule starts and ends (`static`,
+    `invariants`, `h2` per pass with the reached atoms, `cooc BFS` per layer with the states
+    so far, `cycles`; `total` None when unknown). The library never prints.
     """
     cfg = config or ConstraintConfig()
     chosen = parse_rules(rules)
+    report = progress or _quiet
     from fss_sat.constraints.static import static_constraints
 
+    report("static", 0, 1)
     static = static_constraints(task)
+    report("static", 1, 1)
     invariants: tuple[Constraint, ...] = ()
     if "invariants" in chosen or "cycles" in chosen:
         from fss_sat.constraints.invariants import invariant_constraints
 
+        report("invariants", 0, 1)
         invariants = invariant_constraints(task)
+        report("invariants", 1, 1)
     out: list[Constraint] = []
     if "static" in chosen:
         out.extend(static)
@@ -67,17 +80,24 @@ def derive_constraints(
     if "h2" in chosen:
         from fss_sat.constraints.h2 import h2_constraints
 
-        out.extend(h2_constraints(task, cfg))
+        out.extend(h2_constraints(task, cfg, progress=lambda done, total: report("h2", done, total)))
     if "cooc" in chosen:
-        out.extend(_cooc(task, cooc_states, cfg, reachable))
+        out.extend(_cooc(task, cooc_states, cfg, reachable, lambda done, total: report("cooc BFS", done, total)))
     if "cycles" in chosen:
         from fss_sat.constraints.cycles import cycle_constraints
 
+        report("cycles", 0, 1)
         out.extend(cycle_constraints(task, (*static, *invariants)))
+        report("cycles", 1, 1)
     return tuple(out)
 
 
-def _cooc(task: Task, states: np.ndarray | None, cfg: ConstraintConfig, reachable: Any = None) -> tuple[Constraint, ...]:
+def _quiet(stage: str, done: float, total: float | None = None) -> None:
+    pass
+
+
+def _cooc(task: Task, states: np.ndarray | None, cfg: ConstraintConfig, reachable: Any = None,
+          progress: Callable[[int, int | None], None] | None = None) -> tuple[Constraint, ...]:
     from fss_sat.constraints.cooccurrence import cooccurrence_constraints
 
     if states is not None:
@@ -91,7 +111,7 @@ def _cooc(task: Task, states: np.ndarray | None, cfg: ConstraintConfig, reachabl
             return ()
         return cooccurrence_constraints(task, reachable.bit_matrix(), source="reachable states")
     try:
-        space = StateSpace.build(task, max_states=cfg.cooc_max_states)
+        space = StateSpace.build(task, max_states=cfg.cooc_max_states, forecast=True, progress=progress)
     except StateSpaceError:
         return ()
     return cooccurrence_constraints(task, space.bit_matrix(), source="reachable states")

@@ -14,31 +14,16 @@ import numpy as np
 
 from fss_sat.constraints.base import Constraint
 from fss_sat.domain import Task
+from fss_sat.domain.ground import relaxed_atoms
 
 
 def relaxed_reachable(task: Task) -> np.ndarray:
-    """Bool mask of features reachable in the delete relaxation (a fixpoint over add effects,
-    a conditional effect's adds once its action's and its own positive conditions are)."""
-    F = task.n_features
-    rows = [(a.pre_pos, a.add) for a in task.actions]
-    rows += [((*a.pre_pos, *e.pos), e.add) for a in task.actions for e in a.cond if e.add]
-    A = len(rows)
-    pre = np.zeros((A, F), dtype=bool)
-    add = np.zeros((A, F), dtype=bool)
-    for k, (p, d) in enumerate(rows):
-        pre[k, list(p)] = True
-        add[k, list(d)] = True
-    reached = task.init_bits()
-    fired = np.zeros(A, dtype=bool)
-    while True:
-        ok = ~fired & ~np.any(pre & ~reached, axis=1)
-        if not ok.any():
-            return reached
-        fired |= ok
-        new = reached | np.any(add[ok], axis=0)
-        if np.array_equal(new, reached):
-            return reached
-        reached = new
+    """Bool mask of features reachable in the delete relaxation (a counting fixpoint over add
+    effects, a conditional effect's adds once its action's and its own positive conditions are:
+    `fss_sat.domain.ground.relaxed_atoms`)."""
+    reached = np.zeros(task.n_features, dtype=bool)
+    reached[sorted(relaxed_atoms(task.actions, task.init))] = True
+    return reached
 
 
 def static_constraints(task: Task) -> tuple[Constraint, ...]:

@@ -145,7 +145,7 @@ def check(
     space = _space(task, max_states, None if progress is None else _stage(progress, "BFS"))
     if progress is not None:
         progress("deriving constraints", 0, None)
-    cons = _constraints(task, constraints, rules, reachable=space if space is not None else max_states)
+    cons = _constraints(task, constraints, rules, reachable=space if space is not None else max_states, progress=progress)
     enc = encode(task, cons)
     if progress is not None:
         progress("deriving constraints", 1, 1)

@@ -41,12 +41,12 @@ def _is_feature_name(task: Task, name: str) -> bool:
     return name.replace(" ", "").lower() in task.index
 
 
-def _constraints(task: Task, constraints: Sequence[Constraint] | None, rules, reachable=None) -> tuple[Constraint, ...]:
+def _constraints(task: Task, constraints: Sequence[Constraint] | None, rules, reachable=None, progress=None) -> tuple[Constraint, ...]:
     if constraints is not None:
         return tuple(constraints)
     from fss_sat.constraints.derive import derive_constraints
 
-    return derive_constraints(task, rules=rules, reachable=reachable)
+    return derive_constraints(task, rules=rules, reachable=reachable, progress=progress)
 
 
 def _space(task: Task, max_states: int, progress: Callable[[int, int | None], None] | None = None) -> StateSpace | None:

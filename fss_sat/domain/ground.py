@@ -148,12 +148,28 @@ def relaxed_exploration(
 
 
 def relaxed_prune(actions: Sequence[GroundAction], init: Iterable[int]) -> tuple[GroundAction, ...]:
-    """The ground actions applicable in the delete relaxation from `init`, in their order.
+    """The ground actions applicable in the delete relaxation from `init`, in their order."""
+    need, _ = _relaxed_counts(actions, init)
+    out: list[GroundAction] = []
+    k = 0
+    for a in actions:
+        if need[k] == 0:
+            out.append(a)
+        k += 1 + len(a.cond)
+    return tuple(out)
 
-    A counting fixpoint, linear in the task: a trigger per action (its positive preconditions)
+
+def relaxed_atoms(actions: Sequence[GroundAction], init: Iterable[int]) -> set[int]:
+    """The feature indices reachable in the delete relaxation from `init` (init included)."""
+    return _relaxed_counts(actions, init)[1]
+
+
+def _relaxed_counts(actions: Sequence[GroundAction], init: Iterable[int]) -> tuple[list[int], set[int]]:
+    """A counting fixpoint, linear in the task: a trigger per action (its positive preconditions)
     and per conditional effect (its action's positive preconditions and its own), each adding
-    its adds once every atom it waits on is reached.
-    """
+    its adds once every atom it waits on is reached. Returns the atoms each trigger still
+    waits on (0: fired; triggers in action order, each action's before its effects') and the
+    reached atoms."""
     need: list[int] = []
     adds: list[tuple[int, ...]] = []
     waiting: dict[int, list[int]] = {}
@@ -184,13 +200,7 @@ def relaxed_prune(actions: Sequence[GroundAction], init: Iterable[int]) -> tuple
             need[k] -= 1
             if need[k] == 0:
                 todo.extend(adds[k])
-    out: list[GroundAction] = []
-    k = 0
-    for a in actions:
-        if need[k] == 0:
-            out.append(a)
-        k += 1 + len(a.cond)
-    return tuple(out)
+    return need, reached
 
 
 # ---------------------------------------------------------------- fixpoint

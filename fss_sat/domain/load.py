@@ -15,16 +15,19 @@ tree (see `fss_sat.domain.parse`; `:init` and goal atoms: `fss_sat.domain.facts`
 from __future__ import annotations
 
 import itertools
+from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
 
 from fss_sat.domain import dnf as D
 from fss_sat.domain.facts import goal_facts, init_facts, static_truth
 from fss_sat.domain.goal import Goal, goal_of
+from fss_sat.domain.ground import relaxed_groundings, relaxed_prune
+from fss_sat.domain.indexer import FeatureIndexer, ground_simple, is_simple
 from fss_sat.domain.instantiate import Grounder, Instance, assemble, goal_from
 from fss_sat.domain.lenient import NameMap
 from fss_sat.domain.lift import Axioms, lift_action, lift_derived, lift_goal
-from fss_sat.domain.model import ROOT_TYPE, ActionSchema, LiftedLiteral, PredicateSchema, Task, is_subtype
+from fss_sat.domain.model import ROOT_TYPE, ActionSchema, GroundAction, LiftedLiteral, PredicateSchema, Task, is_subtype
 from fss_sat.domain.normalise import Lifter
 from fss_sat.domain.parse import parse, read_text
 from fss_sat.domain.read_formula import type_union
@@ -33,8 +36,10 @@ from fss_sat.domain.validate import validate_domain, warn_negative_init
 from fss_sat.errors import GroundingError, PddlError
 from fss_sat.features import Atom
 
+_ARITHMETIC = True  # ground simple schemas with `indexer` (tests switch it off to compare)
 
-def load_task(domain: str | Path, problem: str | Path, *, strict: bool = False) -> Task:
+
+def load_task(domain: str | Path, problem: str | Path, *, strict: bool = False, reachable_only: bool = True) -> Task:
     """Parse a domain and a problem with the `pddl` package and ground them.
 
     Each of `domain` and `problem` is a file path, PDDL text (a `str` starting with `(` or
@@ -189,7 +194,17 @@ def load_task(domain: str | Path, problem: str | Path, *, strict: bool = False) 
         from fss_sat.domain.derived import DerivedTable
 
         DerivedTable(rules, grounder, sorted(derived))  # installs itself as grounder.derived
-    ground = _ground_actions(schemas, objects, object_types, task_types, pred_map, index, static_true, dpath, grounder, action_pos)
+    bindings = None
+    if reachable_only:
+        init_fluent = [a for a in init_atoms if pred_map[a.predicate].fluent]
+        bindings = relaxed_groundings(
+            schemas, objects, object_types, task_types, pred_map, init_fluent, static_true, rules if derived else ()
+        )
+    ground = _ground_actions(
+        schemas, objects, object_types, task_types, pred_map, index, static_true, dpath, grounder, action_pos, bindings
+    )
+    if reachable_only:
+        ground = relaxed_prune(ground, init)
     goal_lifter = Lifter(ppath, arity, frozenset(objects), derived, lifter.objects_of, lifter.static, lifter.types,
                          lifter.matches)
     return Task(
@@ -262,12 +277,17 @@ def _goal(formula, ptree, lifter: Lifter, grounder: Grounder, original=str.lower
         return Goal((), (), False, f"the goal has {exc} in disjunctive normal form")
 
 
-def _ground_actions(schemas, objects, object_types, types, pred_map, index, static_true, dpath, grounder=None, action_pos=None):
-    """Ground every schema over type-consistent bindings, pruning by static preconditions.
+def _ground_actions(
+    schemas, objects, object_types, types, pred_map, index, static_true, dpath, grounder=None, action_pos=None, bindings=None
+):
+    """Ground every schema over `bindings` (per schema, from `ground.relaxed_groundings`: they
+    pass the static checks already), or when None over every type-consistent binding, pruning
+    by static preconditions.
 
-    Bindings become `Instance`s (precondition DNF, effects); `instantiate.assemble` merges the
-    instances of one ground action (precondition disjuncts, hidden `exists` parameters) and
-    orders the result by schema, then by argument objects.
+    Simple schemas are ground by arithmetic on feature indices (`indexer`); the others become
+    `Instance`s (precondition DNF, effects) and `instantiate.assemble` merges the instances of
+    one ground action (precondition disjuncts, hidden `exists` parameters). The result is
+    ordered by schema, then by argument objects.
     """
     if grounder is None:
         fluent = frozenset(p.name for p in pred_map.values() if p.fluent)
@@ -275,47 +295,64 @@ def _ground_actions(schemas, objects, object_types, types, pred_map, index, stat
     where = dict(action_pos or {})
     for s in schemas:
         where.setdefault(s.name, dpath)
+    derived = frozenset(p.name for p in pred_map.values() if p.derived)
+    same_name = Counter(s.name for s in schemas)
+    indexer = FeatureIndexer(list(pred_map.values()), objects, grounder.objects_of) if _ARITHMETIC else None
+    simple: dict[str, list[GroundAction]] = {}
     instances: list[Instance] = []
     effect_cache: dict = {}
-    for s in schemas:
+    for k, s in enumerate(schemas):
         var_pos = {v: i for i, (v, _) in enumerate(s.params)}
-        domains = [_objects_of(objects, object_types, types, t) for _, t in s.params]
-        # static checks, each attached to the depth at which all its variables are bound
-        checks: list[list[LiftedLiteral]] = [[] for _ in range(len(s.params) + 1)]
-        fluent_pre: list[LiftedLiteral] = []
-        for lit in s.precondition:
-            p = pred_map.get(lit.atom.predicate)
-            if lit.atom.predicate == "=" or not (p.fluent or p.derived):
-                depth = max((var_pos[a] + 1 for a in lit.atom.args if a in var_pos), default=0)
-                checks[depth].append(lit)
-            else:
-                fluent_pre.append(lit)
-
-        def holds(lit: LiftedLiteral, binding: Sequence[str]) -> bool:
-            args = tuple(binding[var_pos[a]] if a in var_pos else a for a in lit.atom.args)
-            if lit.atom.predicate == "=":
-                truth = args[0] == args[1]
-            else:
-                truth = Atom(lit.atom.predicate, args) in static_true
-            return truth == lit.positive
-
-        def rec(binding: list[str]) -> None:
-            depth = len(binding)
-            if not all(holds(lit, binding) for lit in checks[depth]):
-                return
-            if depth == len(s.params):
-                inst = _instantiate(s, binding, var_pos, fluent_pre, grounder, where[s.name], effect_cache)
-                if inst is not None:
-                    instances.append(inst)
-                return
-            for o in domains[depth]:
-                binding.append(o)
-                rec(binding)
-                binding.pop()
-
-        rec([])
+        fluent_pre = [
+            lit for lit in s.precondition
+            if lit.atom.predicate != "=" and (pred_map[lit.atom.predicate].fluent or pred_map[lit.atom.predicate].derived)
+        ]
+        rows = bindings[k] if bindings is not None else _cross_product(s, var_pos, objects, object_types, types,
+                                                                        pred_map, static_true)
+        if indexer is not None and is_simple(s, same_name[s.name], derived):
+            simple[s.name] = ground_simple(s, list(rows), fluent_pre, indexer, where[s.name])
+            continue
+        for b in rows:
+            inst = _instantiate(s, b, var_pos, fluent_pre, grounder, where[s.name], effect_cache)
+            if inst is not None:
+                instances.append(inst)
     rank = {name: i for i, name in enumerate(where)}
-    return assemble(instances, rank, {o: i for i, o in enumerate(objects)}, where)
+    merged: dict[str, list[GroundAction]] = {}
+    for a in assemble(instances, rank, {o: i for i, o in enumerate(objects)}, where):
+        merged.setdefault(a.name, []).append(a)
+    merged.update(simple)
+    return tuple(a for name in sorted(merged, key=rank.__getitem__) for a in merged[name])
+
+
+def _cross_product(s: ActionSchema, var_pos, objects, object_types, types, pred_map, static_true):
+    """The bindings of `s` over its parameter types whose static and `=` preconditions hold,
+    lexicographic in object order; each check runs at the depth where its variables are bound."""
+    domains = [_objects_of(objects, object_types, types, t) for _, t in s.params]
+    checks: list[list[LiftedLiteral]] = [[] for _ in range(len(s.params) + 1)]
+    for lit in s.precondition:
+        p = pred_map.get(lit.atom.predicate)
+        if lit.atom.predicate == "=" or not (p.fluent or p.derived):
+            depth = max((var_pos[a] + 1 for a in lit.atom.args if a in var_pos), default=0)
+            checks[depth].append(lit)
+
+    def holds(lit: LiftedLiteral, binding: Sequence[str]) -> bool:
+        args = tuple(binding[var_pos[a]] if a in var_pos else a for a in lit.atom.args)
+        truth = args[0] == args[1] if lit.atom.predicate == "=" else Atom(lit.atom.predicate, args) in static_true
+        return truth == lit.positive
+
+    def rec(binding: list[str]):
+        depth = len(binding)
+        if not all(holds(lit, binding) for lit in checks[depth]):
+            return
+        if depth == len(s.params):
+            yield tuple(binding)
+            return
+        for o in domains[depth]:
+            binding.append(o)
+            yield from rec(binding)
+            binding.pop()
+
+    return rec([])
 
 
 def _instantiate(s: ActionSchema, binding, var_pos, fluent_pre, grounder: Grounder, where: str, cache: dict) -> Instance | None:
