@@ -256,8 +256,13 @@ def test_digit_names_everywhere_and_a_name_like_the_prefix_stay_distinct():
     assert task.objects == ("4c", "digit_4c", "7o")
     assert task.features == tuple(f"{p}({o})" for p in ("2p", "digit_2p") for o in task.objects)
     assert [p.params for p in task.predicates] == [(("?1x", ("3t",)),), (("?x", ("3t",)),)]
-    assert sorted(str(a) for a in task.actions) == ["5go(4c)", "5go(7o)", "5go(digit_4c)"]
-    assert len(StateSpace.build(task)) == 4
+    # 2p(digit_4c) is never true, so 5go(digit_4c) is not relaxed-reachable; the cross product has it
+    assert sorted(str(a) for a in task.actions) == ["5go(4c)", "5go(7o)"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PddlWarning)
+        full = load_task(dom, prob, reachable_only=False)
+    assert sorted(str(a) for a in full.actions) == ["5go(4c)", "5go(7o)", "5go(digit_4c)"]
+    assert len(StateSpace.build(task)) == len(StateSpace.build(full)) == 4
     # the package's own messages show the source's names too
     bad = prob.replace("(:objects 7o - 3t)", "(:objects 7o - 3t 7o - 3t)")
     with pytest.raises(PddlError) as info:

@@ -59,7 +59,7 @@ def derive_constraints(
     """
     cfg = config or ConstraintConfig()
     chosen = parse_rules(rules)
-    report = progress or _quiet
+    report = progress if progress is not None else _quiet
     from fss_sat.constraints.static import static_constraints
 
     report("static", 0, 1)
