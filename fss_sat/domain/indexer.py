@@ -108,21 +108,35 @@ def ground_simple(
     add = matrix(s.add)
     dele = matrix(s.delete)
     keep = ~np.any(pos < 0, axis=1)
-    out: list[GroundAction] = []
+    if pos.shape[1] and neg.shape[1]:  # an atom both required and forbidden: never applicable
+        keep &= ~np.any(pos[:, :, None] == neg[:, None, :], axis=(1, 2))
+    rows = np.flatnonzero(keep)
+    pos, neg, add, dele = pos[rows], neg[rows], add[rows], dele[rows]
+    bad = np.flatnonzero(np.any(add < 0, axis=1))
+    if bad.size:
+        k = int(bad[0])
+        atom = next(a for a, x in zip(s.add, add[k].tolist()) if x < 0)
+        b = bindings[int(rows[k])]
+        g = Atom(atom.predicate, tuple(b[var_pos[x]] if x in var_pos else x for x in atom.args))
+        raise GroundingError(f"{where}: action '{s.name}' adds {g}, which is not type-consistent")
+    if add.shape[1] and dele.shape[1]:  # add wins over delete
+        dele = np.where(np.any(dele[:, :, None] == add[:, None, :], axis=2), -1, dele)
     name = s.name
-    for k in np.flatnonzero(keep).tolist():
-        p = set(pos[k].tolist())
-        n = {x for x in neg[k].tolist() if x >= 0}
-        if p & n:
-            continue
-        a = add[k].tolist()
-        if any(x < 0 for x in a):
-            bad = next(atom for atom, x in zip(s.add, a) if x < 0)
-            g = Atom(bad.predicate, tuple(bindings[k][var_pos[x]] if x in var_pos else x for x in bad.args))
-            raise GroundingError(f"{where}: action '{name}' adds {g}, which is not type-consistent")
-        aset = set(a)
-        d = {x for x in dele[k].tolist() if x >= 0} - aset
-        out.append(GroundAction(
-            name, tuple(bindings[k]), tuple(sorted(p)), tuple(sorted(n)), tuple(sorted(aset)), tuple(sorted(d))
-        ))
+    return [
+        GroundAction(name, tuple(bindings[r]), p, n, a, d)
+        for r, p, n, a, d in zip(rows.tolist(), _sorted_sets(pos), _sorted_sets(neg), _sorted_sets(add), _sorted_sets(dele))
+    ]
+
+
+def _sorted_sets(m: np.ndarray) -> list[tuple[int, ...]]:
+    """Each row of `m` as a sorted tuple without duplicates and without the -1 entries."""
+    if not m.shape[1]:
+        return [()] * m.shape[0]
+    m = np.sort(m, axis=1)
+    irregular = np.any(m < 0, axis=1)
+    if m.shape[1] > 1:
+        irregular |= np.any(m[:, 1:] == m[:, :-1], axis=1)
+    out = [tuple(r) for r in m.tolist()]
+    for k in np.flatnonzero(irregular).tolist():
+        out[k] = tuple(sorted({x for x in out[k] if x >= 0}))
     return out

@@ -203,8 +203,9 @@ def load_task(domain: str | Path, problem: str | Path, *, strict: bool = False, 
     ground = _ground_actions(
         schemas, objects, object_types, task_types, pred_map, index, static_true, dpath, grounder, action_pos, bindings
     )
-    if reachable_only:
-        ground = relaxed_prune(ground, init)
+    names = [s.name for s in schemas]
+    if reachable_only and (derived or len(set(names)) < len(names) or any(s.n_hidden for s in schemas)):
+        ground = relaxed_prune(ground, init)  # else the bindings were exactly the relaxed-reachable ones
     goal_lifter = Lifter(ppath, arity, frozenset(objects), derived, lifter.objects_of, lifter.static, lifter.types,
                          lifter.matches)
     return Task(
