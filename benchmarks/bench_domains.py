@@ -6,7 +6,7 @@ Run: python benchmarks/bench_domains.py [--quick] [--generated] [--repeats 3] [-
 
 `--generated` runs instead the large generated problems of `bench_grounding.py` (grid worlds,
 logistics, blocksworld 30 and 100, gripper 100: 1,000 to 10,000 atoms), written to files so
-that Fast Downward reads the same text.
+that Fast Downward reads the same text; model counts are skipped there (no diagram fits).
 
 Columns:
 - PDDL: STRIPS/ADL and the constructs used (`tests/fd_oracle.py: pddl_features`); `undeclared:`
@@ -181,7 +181,7 @@ def row(label: str, dpath: Path, ppath: Path, args, work: Path) -> dict:
         except Exception as exc:
             r["fd_missed"] = f"error: {short(exc, 60)}"
     cap = max(args.model_cap, (n or 0) + 1)
-    for key, rules in (("models_si", "static,invariants"), ("models_sic", "static,invariants,cooc"),
+    for key, rules in () if args.generated else (("models_si", "static,invariants"), ("models_sic", "static,invariants,cooc"),
                        ("models_sih", "static,invariants,h2")):
         if rules.endswith("cooc") and space is None:
             r[key] = "– (no BFS)"

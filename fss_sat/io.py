@@ -18,6 +18,7 @@ as the csv module does.
 from __future__ import annotations
 
 import csv
+import math
 import io as _io
 import json
 import re
@@ -56,8 +57,11 @@ def _open_text(path: str | Path, what: str) -> str:
     return text
 
 
+STATUS_COLUMNS = ("timed_out", "gap_bound")  # solver status `sample` appends; ignored on reading
+
+
 def _header_columns(task: Task, header: Sequence[str], path: str, line: int) -> tuple[list[int | None], bool]:
-    """Map each CSV column to a feature index (None = ignored static atom / frame column)."""
+    """Map each CSV column to a feature index (None = ignored static atom, frame or status column)."""
     cols: list[int | None] = []
     has_frame = bool(header) and header[0].strip().lower() == "frame"
     seen: dict[int, str] = {}
@@ -73,7 +77,7 @@ def _header_columns(task: Task, header: Sequence[str], path: str, line: int) -> 
                 raise InputError(f"{path}:{line}: column {j + 1} '{name}' duplicates column '{seen[i]}'")
             seen[i] = name
             cols.append(i)
-        elif task.is_static_name(key):
+        elif task.is_static_name(key) or key in STATUS_COLUMNS:
             cols.append(None)
         else:
             raise InputError(f"{path}:{line}: column {j + 1} '{name}' is not a feature of {task.name}")
@@ -220,18 +224,34 @@ def _bits_text(arr: np.ndarray) -> str:
 
 
 def states_csv_chunks(
-    task: Task, chunks: Iterable[np.ndarray], frames: Sequence[str] | None = None
+    task: Task,
+    chunks: Iterable[np.ndarray],
+    frames: Sequence[str] | None = None,
+    status: tuple[Sequence[bool], Sequence[float]] | None = None,
 ) -> Iterator[str]:
-    """A States CSV in pieces: the header (with a `frame` column when `frames` is given), then each chunk."""
+    """A States CSV in pieces: the header (with a `frame` column when `frames` is given), then
+    each chunk. `status` (per row: timed out, gap bound in nats, NaN for none claimed) adds the
+    `timed_out` and `gap_bound` columns last (`0`/`1`; the gap with 6 significant digits, empty
+    when NaN)."""
     head = ["frame"] if frames is not None else []
-    yield ",".join(_csv_cell(c) for c in [*head, *task.features]) + "\n"
+    tail = list(STATUS_COLUMNS) if status is not None else []
+    yield ",".join(_csv_cell(c) for c in [*head, *task.features, *tail]) + "\n"
     lo = 0
     for chunk in chunks:
         arr = _check_shape(task, np.asarray(chunk, dtype=bool), "states")
         text = _bits_text(arr)
-        if frames is not None:
-            labels = frames[lo : lo + len(arr)]
-            text = "".join(f"{_csv_cell(f)},{line}" for f, line in zip(labels, text.splitlines(keepends=True)))
+        if frames is not None or status is not None:
+            lines = text.splitlines()
+            labels = frames[lo : lo + len(arr)] if frames is not None else None
+            out = []
+            for k, line in enumerate(lines):
+                if labels is not None:
+                    line = f"{_csv_cell(labels[k])},{line}"
+                if status is not None:
+                    gap = float(status[1][lo + k])
+                    line = f"{line},{int(bool(status[0][lo + k]))},{'' if math.isnan(gap) else f'{gap:.6g}'}"
+                out.append(line + "\n")
+            text = "".join(out)
         lo += len(arr)
         yield text
 
@@ -252,13 +272,21 @@ def write_text(path: str | Path | None, pieces: str | Iterable[str]) -> None:
 
 
 def write_states(
-    task: Task, states: np.ndarray, path: str | Path | None = None, *, frames: Sequence[str] | None = None
+    task: Task,
+    states: np.ndarray,
+    path: str | Path | None = None,
+    *,
+    frames: Sequence[str] | None = None,
+    status: tuple[Sequence[bool], Sequence[float]] | None = None,
 ) -> str:
-    """Write bool `N x F` as a States CSV (header in canonical order, `frame` first when given). Returns the text."""
+    """Write bool `N x F` as a States CSV (header in canonical order, `frame` first when given,
+    the solver `status` columns last: `states_csv_chunks`). Returns the text."""
     arr = _check_shape(task, np.asarray(states, dtype=bool), "states")
     if frames is not None and len(frames) != len(arr):
         raise InputError(f"{len(frames)} frame labels for {len(arr)} states")
-    text = "".join(states_csv_chunks(task, [arr], frames))
+    if status is not None and not (len(status[0]) == len(status[1]) == len(arr)):
+        raise InputError(f"solver status for {len(status[0])} rows, {len(arr)} states")
+    text = "".join(states_csv_chunks(task, [arr], frames, status))
     if path is not None:
         write_text(path, text)
     return text

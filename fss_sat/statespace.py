@@ -1,7 +1,8 @@
 """Reachable states by breadth-first search, stored as packed bits.
 
 BFS runs layer by layer and vectorised over the frontier: every ground action is tested
-against all frontier states at once on 64-bit words, and so is every conditional effect
+against the frontier states where one of its precondition atoms holds (`_anchors`), all at
+once on 64-bit words, and so is every conditional effect
 (`GroundEffect`) of an applicable action, against the states it applies to. States are
 deduplicated by their packed bytes, so the order is deterministic: BFS layers, and within a
 layer by bytes.
@@ -77,6 +78,22 @@ class _ActionMasks:
         return (rows & ~dele) | add
 
 
+def _anchors(task: Task) -> list[tuple[int, list[int]]]:
+    """Actions grouped by one positive precondition atom each (-1: none), so a layer tests an
+    action only on the frontier states where its anchor holds. The anchor is the precondition
+    atom of the predicate with the most groundings (true in the fewest states, typically: a
+    grid's `at-robot(place)` over `arm-empty()`); groups in order of first action. Successors
+    are deduplicated and sorted by bytes per layer, so the grouping does not change the result."""
+    size: dict[str, int] = {}
+    for atom in task.atoms:
+        size[atom.predicate] = size.get(atom.predicate, 0) + 1
+    groups: dict[int, list[int]] = {}
+    for k, a in enumerate(task.actions):
+        f = max(a.pre_pos, key=lambda i: (size[task.atoms[i].predicate], -i)) if a.pre_pos else -1
+        groups.setdefault(f, []).append(k)
+    return list(groups.items())
+
+
 def _action_masks(task: Task, n_words: int) -> _ActionMasks:
     A = len(task.actions)
     F = task.n_features
@@ -135,6 +152,7 @@ class StateSpace:
         cap = max_states if max_states is not None else (config or StateSpaceConfig()).max_states
         W = _n_words(task.n_features)
         masks = _action_masks(task, W)
+        anchors = _anchors(task)
         frontier = pack_rows(task.init_bits()[None, :], W)
         layers = [frontier]
         depths = [np.zeros(1, dtype=np.int32)]
@@ -144,12 +162,18 @@ class StateSpace:
         while frontier.shape[0]:
             level += 1
             succ = []
-            for a in range(masks.pre.shape[0]):
-                ok = np.all((frontier & masks.pre[a]) == masks.pre[a], axis=1) & np.all(
-                    (frontier & masks.neg[a]) == 0, axis=1
-                )
-                if ok.any():
-                    succ.append(masks.successors(a, frontier[ok]))
+            for f, acts in anchors:
+                if f < 0:
+                    rows = frontier
+                else:
+                    hit = np.flatnonzero((frontier[:, f >> 6] >> np.uint64(f & 63)) & np.uint64(1))
+                    if not hit.size:
+                        continue
+                    rows = frontier[hit]
+                for a in acts:
+                    ok = np.all((rows & masks.pre[a]) == masks.pre[a], axis=1) & np.all((rows & masks.neg[a]) == 0, axis=1)
+                    if ok.any():
+                        succ.append(masks.successors(a, rows[ok]))
             if not succ:
                 break
             cand = np.concatenate(succ)

@@ -80,19 +80,35 @@ def run(args) -> int:
     data = TrainingData(states=ref if not args.sampler.startswith("nn") else train_states, probs=train_probs)
     sampler = make_sampler(args.sampler, task, spec, data)
     out = np.zeros(P.shape, dtype=bool)
+    timed = np.zeros(P.shape[0], dtype=bool)
+    gap = np.full(P.shape[0], 0.0 if args.sampler in EXACT_SAMPLERS else np.nan)
     chunk = 50
-    timed_out = 0
     with progress_bar(f"sample ({args.sampler})", total=P.shape[0], enabled=sys.stderr.isatty()) as bar:
         for lo in range(0, P.shape[0], chunk):
             out[lo : lo + chunk] = sampler.predict(P[lo : lo + chunk])
-            res = getattr(sampler, "result_", None)
-            timed_out += res.n_timed_out if res is not None else 0
+            res = solver_result(sampler)
+            if res is not None:
+                timed[lo : lo + chunk] = res.timed_out
+                if res.gap_bound is not None:
+                    gap[lo : lo + chunk] = res.gap_bound
             bar.advance(min(chunk, P.shape[0] - lo))
-    write_states(task, out, args.output or "-", frames=frames.labels)
+    write_states(task, out, args.output or "-", frames=frames.labels, status=(timed, gap))
     _write_pddl(args, task, out, frames.labels)
-    if timed_out:
-        console(stderr=True).print(f"warning: {timed_out} frame(s) hit the timeout; their states are the best found")
+    if timed.any():
+        console(stderr=True).print(
+            f"warning: {int(timed.sum())} frame(s) hit the timeout; their states are the best found "
+            "(timed_out and gap_bound columns)"
+        )
     return 0
+
+
+EXACT_SAMPLERS = ("exact", "nn+exact")  # optimal by construction: gap 0; solver-backed ones report their own
+
+
+def solver_result(sampler):
+    """The `MaxSatResult` of the last `predict` of a solver-backed sampler (MaxSAT, compiled,
+    or a pipeline ending in one), else None (threshold, greedy, nn: no optimality claim)."""
+    return getattr(sampler, "result_", None)
 
 
 def _run_temporal(args, task, P, labels) -> int:

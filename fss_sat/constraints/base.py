@@ -102,6 +102,8 @@ class ConstraintConfig:
     cycle_encoding: str = "closure"
     max_cycle_length: int = 4
     cooc_max_states: int = 200_000
+    cooc_max_actions: int = 5_000  # no cooc BFS past this many ground actions (it would not finish)
+    cooc_max_cells: int = 50_000_000  # and at most this many states x features (the BFS and its matrix)
     h2_max_seconds: float = 60.0
     h2_max_pairs: int = 5_000_000
     h2_max_action_atoms: int = 50_000_000

@@ -49,8 +49,10 @@ def derive_constraints(
     """Every constraint of the selected rules, deterministic in order and content.
 
     Without `cooc_states`, `cooc` uses the BFS-reachable states and is skipped (not guessed)
-    when there are more than `config.cooc_max_states` (the BFS stops as soon as its layer
-    growth forecasts that: `StateSpace.build(forecast=True)`). `reachable` saves that BFS when the
+    when there are more than `config.cooc_max_states` states, or states x features past
+    `config.cooc_max_cells` (the BFS stops as soon as its layer
+    growth forecasts that: `StateSpace.build(forecast=True)`) and, without a BFS at all, when
+    the task has more than `config.cooc_max_actions` ground actions. `reachable` saves that BFS when the
     caller already ran it: the `StateSpace`, or an int N when BFS stopped past N states.
 
     `progress(stage, done, total)` is called as each rule starts and ends (`static`,
@@ -104,14 +106,17 @@ def _cooc(task: Task, states: np.ndarray | None, cfg: ConstraintConfig, reachabl
         return cooccurrence_constraints(task, states, source="observed states")
     from fss_sat.statespace import StateSpace
 
-    if isinstance(reachable, int) and reachable >= cfg.cooc_max_states:
+    cap = min(cfg.cooc_max_states, cfg.cooc_max_cells // max(1, task.n_features))
+    if isinstance(reachable, int) and reachable >= cap:
         return ()  # the caller's BFS already passed the cap
     if isinstance(reachable, StateSpace):
-        if len(reachable) > cfg.cooc_max_states:
+        if len(reachable) > cap:
             return ()
         return cooccurrence_constraints(task, reachable.bit_matrix(), source="reachable states")
+    if len(task.actions) > cfg.cooc_max_actions:
+        return ()  # a BFS this wide passes the state cap long before it ends (grids: 50k actions)
     try:
-        space = StateSpace.build(task, max_states=cfg.cooc_max_states, forecast=True, progress=progress)
+        space = StateSpace.build(task, max_states=cap, forecast=True, progress=progress)
     except StateSpaceError:
         return ()
     return cooccurrence_constraints(task, space.bit_matrix(), source="reachable states")

@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 import numbers
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -28,6 +29,21 @@ from fss_sat.errors import FssSatError, InputError
 from fss_sat.features import check_missing, check_prob_matrix, is_real, probs_from_dict, rng_of, state_to_dict
 
 EPS = 1e-9  # probabilities are clipped to [EPS, 1 - EPS]: log-odds stay within +-20.7 nats
+
+
+@dataclass(frozen=True, slots=True)
+class MaxSatResult:
+    """Per-frame facts about the last `predict` call of a solver-backed sampler (MaxSAT, compiled)."""
+
+    timed_out: np.ndarray  # bool[N]: solve hit the timeout; the state is the best found
+    fast_path: np.ndarray  # bool[N]: the thresholded state was already valid
+    solve_ms: np.ndarray  # float[N]: wall time per frame
+    cycle_bans: int  # size of the lazy cycle-ban pool after the call
+    gap_bound: np.ndarray | None = None  # float[N]: nats the state may be below the optimum (0: optimal)
+
+    @property
+    def n_timed_out(self) -> int:
+        return int(self.timed_out.sum())
 
 
 class NotFittedError(FssSatError):

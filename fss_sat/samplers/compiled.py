@@ -13,6 +13,7 @@ The fallback is passed in, never imported here: by default (`fallback=True`) it 
 
 from __future__ import annotations
 
+import time
 import warnings
 from typing import Any
 
@@ -21,7 +22,7 @@ import numpy as np
 from fss_sat.compiled import Circuit, CompileConfig, CompiledCircuit, compile_circuit
 from fss_sat.errors import InputError, SolverError
 from fss_sat.samplers import fallback as _fallback
-from fss_sat.samplers.base import Sampler, log_odds
+from fss_sat.samplers.base import MaxSatResult, Sampler, log_odds
 
 
 class CompiledSampler(Sampler):
@@ -117,8 +118,14 @@ class CompiledSampler(Sampler):
         """Exact MAP valid state per frame (the maximum-likelihood valid state at t = 0.5)."""
         arr = self._check(P)
         if self.fallback_ is not None:
-            return self._fallback().predict(arr)
-        return self.compiled_.map(log_odds(arr, self.threshold))
+            fb = self._fallback()
+            out = fb.predict(arr)
+            self.result_ = getattr(fb, "result_", None) or _exact_result(arr.shape[0], 0.0)
+            return out
+        t0 = time.perf_counter()
+        out = self.compiled_.map(log_odds(arr, self.threshold))
+        self.result_ = _exact_result(arr.shape[0], (time.perf_counter() - t0) * 1e3 / max(1, arr.shape[0]))
+        return out
 
     def predict_proba(self, P: np.ndarray) -> np.ndarray:
         """Exact constrained marginals `P(x_i = 1 | psi, valid)`; `marginals_exact_` says so."""
@@ -151,6 +158,12 @@ class CompiledSampler(Sampler):
                 "so no log partition"
             )
         return self.compiled_.log_partition(log_odds(arr, self.threshold))
+
+
+def _exact_result(n: int, ms: float) -> MaxSatResult:
+    """`result_` of a batch the circuit answered: exact, no timeout, `ms` per frame."""
+    no = np.zeros(n, dtype=bool)
+    return MaxSatResult(no, no.copy(), np.full(n, ms), 0, np.zeros(n))
 
 
 def _describe(sampler: Any, *, backend: bool = True) -> str:

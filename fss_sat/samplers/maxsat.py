@@ -8,9 +8,14 @@ nats of the true optimum (each of F weights is off by at most half a unit, on bo
 Speed-ups that keep the answer exact:
 - *fast path*: when the thresholded state already satisfies the hard constraints it is the
   unconstrained optimum, hence the constrained one; no MaxSAT call is made;
-- *lazy cycle bans* (`cycles="lazy"`, the default): acyclic relations are left out of the
-  solver; a solution with a cycle gets that cycle's ban clause added and is solved again. The
-  pool of bans is kept across frames, so it converges to the few cycles the data provokes;
+- *acyclicity* (`cycles`): `"eager"` (the default, both backends) adds the transitive-closure
+  clauses; `"levels"` (cpsat) gives CP-SAT one level integer per node of each acyclic
+  relation and enforces `level(a) > level(b)` whenever edge `a -> b` is true, native and
+  exact but with a weak linear relaxation (blocksworld 8, every p = 0: 10 s timeouts against
+  85 ms eager); `"lazy"` leaves acyclicity out of the solver and bans each cycle a solution
+  shows, re-solving (the pool is kept across frames). Lazy bans stall when every probability
+  is low: the cheapest assignment is a cycle at every re-solve (measured by
+  `benchmarks/bench_adversarial.py`);
 - each backend is built once per task (`fss_sat.solve.make_backend`): cpsat keeps one model
   and changes only the objective; rc2 starts each solve from a cached hard-clause formula.
 A frame whose solve passes `timeout` seconds returns the best valid state found so far and is
@@ -20,7 +25,6 @@ flagged in `result_.timed_out`.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -28,28 +32,17 @@ import numpy as np
 from fss_sat.constraints.base import Constraint, ConstraintConfig, find_cycle
 from fss_sat.encode import Encoding, encode
 from fss_sat.errors import InputError, SolverError, StateSpaceError
-from fss_sat.samplers.base import Sampler, log_odds, rng_of
+from fss_sat.samplers.base import MaxSatResult, Sampler, log_odds, rng_of
 from fss_sat.solve import INFEASIBLE, SatOracle, make_backend
 
 BACKENDS = ("rc2", "cpsat", "compiled")  # "compiled": delegate to CompiledSampler
 
 
-@dataclass(frozen=True, slots=True)
-class MaxSatResult:
-    """Per-frame facts about the last `predict` call."""
-
-    timed_out: np.ndarray  # bool[N]: solve hit the timeout; the state is the best found
-    fast_path: np.ndarray  # bool[N]: the thresholded state was already valid
-    solve_ms: np.ndarray  # float[N]: wall time per frame
-    cycle_bans: int  # size of the lazy cycle-ban pool after the call
-
-    @property
-    def n_timed_out(self) -> int:
-        return int(self.timed_out.sum())
-
-
 #: CP-SAT presolve costs more than it saves on small models (measured: tables 8x6 1.6 -> 1.0 ms),
-#: and helps on large ones (blocksworld 12: 18 ms median without it, 8 ms with it)
+#: and helps on large ones (blocksworld 12: 18 ms median without it, 8 ms with it). Core-based
+#: search goes with it on large models with cycle bans, where frames of low probabilities need
+#: strong lower bounds (blocksworld 12, all p = 0.1: 6.0 s -> 0.7 s median), and stays off
+#: elsewhere (tables 8x6, all p = 0.1: 2.9 -> 32 ms with it)
 PRESOLVE_MIN_VARS = 200
 
 
@@ -68,9 +61,9 @@ def _cpsat_backend(enc: Encoding):
             for cl in enc.clauses[g.start : g.end]:
                 hard.append(list(cl))
                 n_vars = max(n_vars, max(abs(v) for v in cl))
-    return make_backend(
-        "cpsat", hard, enc.n_vars, exactly_one=eo, at_most_one=amo, presolve=n_vars >= PRESOLVE_MIN_VARS
-    )
+    big = n_vars >= PRESOLVE_MIN_VARS
+    cyclic = any(c.kind == "acyclic" for c in enc.constraints)
+    return make_backend("cpsat", hard, enc.n_vars, exactly_one=eo, at_most_one=amo, presolve=big, core=big and cyclic)
 
 
 class MaxSatSampler(Sampler):
@@ -80,8 +73,9 @@ class MaxSatSampler(Sampler):
     and samples from a compiled circuit, `CompiledSampler`, which itself falls back to CP-SAT
     past its budget), `rules` (constraint rules, default
     all sound ones), `threshold`, `timeout` (seconds per frame, None for no limit), `scale`
-    (integer weight units per nat, at least 1e6 for the exactness bound), `cycles` ("lazy" or
-    "eager"), `cycle_encoding` for eager bans, `marginal_samples` (perturb-and-MAP draws when the
+    (integer weight units per nat, at least 1e6 for the exactness bound), `cycles` ("auto":
+    eager; "levels" (cpsat only), "eager" or "lazy": module docstring),
+    `cycle_encoding` for eager bans, `marginal_samples` (perturb-and-MAP draws when the
     task is too large to enumerate), `max_states` (enumeration cap for exact marginals) and
     `fast_path` (skip the solver when the thresholded state is already valid).
     """
@@ -95,7 +89,7 @@ class MaxSatSampler(Sampler):
         threshold: float = 0.5,
         timeout: float | None = 10.0,
         scale: float = 1e6,
-        cycles: str = "lazy",
+        cycles: str = "auto",
         cycle_encoding: str = "closure",
         marginal_samples: int = 64,
         max_states: int = 200_000,
@@ -123,13 +117,12 @@ class MaxSatSampler(Sampler):
         self._validate_params()
         if self.backend not in BACKENDS:
             raise InputError(f"unknown MaxSAT backend '{self.backend}': choose from {', '.join(BACKENDS)}")
-        if self.cycles not in ("lazy", "eager"):
-            raise InputError(f"cycles must be 'lazy' or 'eager', got '{self.cycles}'")
+        mode = self.cycle_mode
         cfg = ConstraintConfig(cycle_encoding=self.cycle_encoding, cooc_max_states=self.max_states)
         cons = constraints if constraints is not None else derive_constraints(self.task, rules=self.rules, cooc_states=states, config=cfg)
         self.constraints_ = cons
         self.encoding_ = encode(self.task, cons, cfg)
-        if self.cycles == "lazy":
+        if mode in ("lazy", "levels"):
             self._acyclic = [c for c in cons if c.kind == "acyclic"]
             base = encode(self.task, [c for c in cons if c.kind != "acyclic"], cfg)
         else:
@@ -155,11 +148,27 @@ class MaxSatSampler(Sampler):
             self._backend = make_backend("rc2", clauses, base.n_vars)
         else:
             self._backend = _cpsat_backend(base)
+            if mode == "levels":
+                for c in self._acyclic:
+                    pos = {u: k for k, u in enumerate(c.nodes)}
+                    edges = [(self.task.index[a] + 1, *(pos[x] for x in a[a.index("(") + 1 : -1].split(","))) for a in c.atoms]
+                    self._backend.add_acyclic(edges, len(c.nodes))
         self.cycle_bans_: list[tuple[str, ...]] = []
         self._ban_keys: set[tuple[str, ...]] = set()
         self._exact = None
         self.fitted_ = True
         return self
+
+    @property
+    def cycle_mode(self) -> str:
+        """The acyclicity encoding in use: `cycles`, with "auto" resolved for the backend."""
+        if self.cycles not in ("auto", "levels", "eager", "lazy"):
+            raise InputError(f"cycles must be 'auto', 'levels', 'eager' or 'lazy', got '{self.cycles}'")
+        if self.cycles == "levels" and self.backend == "rc2":
+            raise InputError("cycles='levels' needs the cpsat backend (rc2 takes 'eager' or 'lazy')")
+        if self.cycles != "auto":
+            return self.cycles
+        return "eager"  # measured by benchmarks/bench_adversarial.py: see the README
 
     # ---------------------------------------------------------------- solving
     def integer_weights(self, P: np.ndarray) -> np.ndarray:
@@ -187,7 +196,17 @@ class MaxSatSampler(Sampler):
         self._feas.add(clause)
 
     def _solve_frame(self, weights: np.ndarray) -> tuple[np.ndarray, bool, bool]:
-        """(state, timed_out, fast_path) for one frame of integer weights."""
+        """(state, timed_out, fast_path) for one frame of integer weights; the proven gap of
+        the state, in weight units, is left in `self._gap`."""
+        self._gap = 0
+        state, timed_out, fast = self._solve_frame_inner(weights)
+        if timed_out:
+            cost = int(np.abs(weights)[state != (weights > 0)].sum())
+            self._gap = max(0, cost - self._bound)
+        return state, timed_out, fast
+
+    def _solve_frame_inner(self, weights: np.ndarray) -> tuple[np.ndarray, bool, bool]:
+        self._bound = 0  # a proven lower bound on the violated weight (0 always is one)
         greedy = weights > 0
         lits = [int(i + 1) if g else -int(i + 1) for i, g in enumerate(greedy)]
         if self.fast_path and self._feas.feasible(lits) and self._cycle_in(greedy) is None:
@@ -200,6 +219,8 @@ class MaxSatSampler(Sampler):
             res = self._backend.solve(weights=weights, timeout=left)
             if res.status == INFEASIBLE:
                 raise SolverError("the hard constraints are unsatisfiable")
+            if res.bound is not None:  # a bound without lazy bans is a bound with them too
+                self._bound = max(self._bound, int(res.bound))
             timed_out = res.timed_out
             bits = None if res.model is None else res.model[: self.task.n_features]
             if bits is None:  # no solution before the timeout: any valid state near the threshold
@@ -233,8 +254,8 @@ class MaxSatSampler(Sampler):
             t0 = time.perf_counter()
             out = self._compiled().predict(arr)
             ms = np.full(arr.shape[0], (time.perf_counter() - t0) * 1e3 / max(1, arr.shape[0]))
-            no = np.zeros(arr.shape[0], dtype=bool)
-            self.result_ = MaxSatResult(no, no.copy(), ms, len(self.cycle_bans_))
+            res = self._compiled().result_
+            self.result_ = MaxSatResult(res.timed_out, res.fast_path, ms, len(self.cycle_bans_), res.gap_bound)
             return out
         W = self.integer_weights(arr)
         N = arr.shape[0]
@@ -242,11 +263,13 @@ class MaxSatSampler(Sampler):
         timed = np.zeros(N, dtype=bool)
         fast = np.zeros(N, dtype=bool)
         ms = np.zeros(N)
+        gap = np.zeros(N)
         for r in range(N):
             t0 = time.perf_counter()
             out[r], timed[r], fast[r] = self._solve_frame(W[r])
             ms[r] = (time.perf_counter() - t0) * 1e3
-        self.result_ = MaxSatResult(timed, fast, ms, len(self.cycle_bans_))
+            gap[r] = self._gap / self.scale
+        self.result_ = MaxSatResult(timed, fast, ms, len(self.cycle_bans_), gap)
         return out
 
     # ---------------------------------------------------------------- marginals

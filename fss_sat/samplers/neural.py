@@ -247,6 +247,11 @@ class Pipeline:
     def threshold(self, t: float) -> None:
         self.second.threshold = t
 
+    @property
+    def result_(self):
+        """The constrained sampler's per-frame solver facts of the last `predict` (or None)."""
+        return getattr(self.second, "result_", None)
+
     def fit(self, P_train: np.ndarray, Y_train: np.ndarray) -> Pipeline:
         from fss_sat.samplers.greedy import GreedyCoocSampler
 

@@ -26,7 +26,8 @@ def _ref(lit: int) -> int:
 class CpSatBackend:
     """Hard clauses as `bool_or`; `exactly_one` / `at_most_one` groups as native constraints.
     `presolve`: None keeps CP-SAT's default; False also turns symmetry detection off.
-    `one_shot`: the model is solved once, so relaxation literals may go into it directly."""
+    `one_shot`: the model is solved once, so relaxation literals may go into it directly.
+    `core`: CP-SAT's core-based objective search (lower bounds from unsatisfiable cores)."""
 
     def __init__(
         self,
@@ -37,8 +38,10 @@ class CpSatBackend:
         at_most_one: Sequence[Sequence[int]] = (),
         presolve: bool | None = None,
         one_shot: bool = False,
+        core: bool = False,
     ) -> None:
         self.n_vars = int(n_vars)
+        self.core = core
         self.one_shot = one_shot
         self._spent = False
         self.presolve = presolve
@@ -52,6 +55,23 @@ class CpSatBackend:
             self.proto.constraints.add().at_most_one.literals.extend([_ref(l) for l in lits])
         for c in hard:
             self.add_hard(c)
+
+    def add_acyclic(self, edges: Sequence[tuple[int, int, int]], n_nodes: int) -> None:
+        """No cycle among the true `edges` (DIMACS literal, source node, target node; nodes
+        numbered from 0): one level integer per node in [0, n_nodes), and each edge literal
+        enforces `level(source) >= level(target) + 1`. Exact: a directed graph is acyclic iff
+        such a ranking exists (a topological order gives one)."""
+        if self._spent:
+            raise SolverError("a one-shot cpsat backend was already solved with non-unit soft clauses")
+        first = len(self.proto.variables)
+        for _ in range(n_nodes):
+            self.proto.variables.add().domain.extend([0, max(0, n_nodes - 1)])
+        for lit, u, v in edges:
+            c = self.proto.constraints.add()
+            c.enforcement_literal.append(_ref(int(lit)))
+            c.linear.vars.extend([first + u, first + v])
+            c.linear.coeffs.extend([1, -1])
+            c.linear.domain.extend([1, n_nodes])
 
     def add_hard(self, clause: Sequence[int]) -> None:
         if self._spent:
@@ -91,7 +111,7 @@ class CpSatBackend:
         obj.coeffs.clear()
         obj.vars.extend(nz.tolist())
         obj.coeffs.extend(coef[nz].tolist())
-        nxt = self.n_vars
+        nxt = len(proto.variables)  # after the features and any level integers
         for c, wt in longer:
             proto.variables.add().domain.extend([0, 1])
             proto.constraints.add().bool_or.literals.extend([*(_ref(l) for l in c), nxt])
@@ -103,6 +123,8 @@ class CpSatBackend:
         p = solver.parameters
         p.num_workers = 1
         p.random_seed = 0
+        if self.core:
+            p.optimize_with_core = True
         if self.presolve is not None:
             p.cp_model_presolve = self.presolve
             if not self.presolve:
