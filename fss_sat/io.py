@@ -245,12 +245,13 @@ def states_csv_chunks(
             labels = frames[lo : lo + len(arr)] if frames is not None else None
             out = []
             for k, line in enumerate(lines):
+                cells = [line] if task.n_features else []
                 if labels is not None:
-                    line = f"{_csv_cell(labels[k])},{line}"
+                    cells.insert(0, _csv_cell(labels[k]))
                 if status is not None:
                     gap = float(status[1][lo + k])
-                    line = f"{line},{int(bool(status[0][lo + k]))},{'' if math.isnan(gap) else f'{gap:.6g}'}"
-                out.append(line + "\n")
+                    cells += [str(int(bool(status[0][lo + k]))), "" if math.isnan(gap) else f"{gap:.6g}"]
+                out.append(",".join(cells) + "\n")
             text = "".join(out)
         lo += len(arr)
         yield text

@@ -94,7 +94,9 @@ def test_no_actions_sample_cli(tmp_path, capsys, sampler):
     assert main(["sample", *NO_ACTIONS, "--probs", str(probs), "--sampler", sampler, "-o", str(out)]) == 0
     assert "Traceback" not in capsys.readouterr().err
     lines = out.read_text().splitlines()
-    assert len(lines) == 4 and set(lines) == {""}  # an empty header (no features) and one row per frame
+    # no features: a header of the status columns only, and one row per frame
+    gap = "" if sampler == "threshold" else "0"
+    assert lines == ["timed_out,gap_bound", *[f"0,{gap}"] * 3]
 
 
 def test_no_actions_compiled_passes():

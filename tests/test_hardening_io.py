@@ -192,8 +192,9 @@ def test_every_input_row_gives_an_output_row_with_its_frame_label(capsys, tmp_pa
     code, _, err = cli(capsys, "sample", *DP, "--probs", str(_with_rows(tmp_path, rows)), "--sampler", "threshold", "-o", str(out))
     assert code == 0, err
     got = list(csv.reader(io.StringIO(out.read_text())))
-    assert got[0] == ["frame", *t.features]
+    assert got[0] == ["frame", *t.features, "timed_out", "gap_bound"]
     assert [r[0] for r in got[1:]] == ["f10", "", "f,12"]
+    assert [r[-2:] for r in got[1:]] == [["0", ""]] * 3  # threshold claims no optimum: no gap bound
     assert read_states(t, out).tolist() == [[True] * t.n_features, [True] * t.n_features, [False] * t.n_features]
 
 
@@ -260,9 +261,9 @@ def test_jsonl_rows_in_order_blank_middle_line_is_a_frame_no_frame_column(capsys
     code, out, err = cli(capsys, "sample", *DP, "--probs", str(path), "--sampler", "threshold")
     assert code == 0, err
     header, *rows = list(csv.reader(io.StringIO(out)))
-    assert header == list(t.features)
+    assert header == [*t.features, "timed_out", "gap_bound"]
     expect = np.vstack([P[0], np.full(t.n_features, 0.5), P[1], P[2]]) >= 0.5
-    assert np.array_equal(np.array(rows) == "1", expect)
+    assert np.array_equal(np.array([r[:-2] for r in rows]) == "1", expect)
 
 
 # ------------------------------------------------------------------ (f) states -o
