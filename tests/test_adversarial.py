@@ -16,7 +16,7 @@ from fss_sat.evaluation.adversarial import FAMILIES, family_frames
 from fss_sat.samplers import CompiledSampler, ExactSampler, MaxSatSampler, log_likelihood
 
 SMALL = [("blocksworld", "p04", "p03"), ("tables", "p02", "p01"), ("hanoi", "p03", "p04"), ("gripper", "p01", "p02")]
-CONFIGS = [("cpsat", "eager"), ("cpsat", "levels"), ("cpsat", "lazy"), ("rc2", "eager"), ("rc2", "lazy")]
+CONFIGS = [("cpsat", "eager"), ("cpsat", "levels"), ("cpsat", "lazy"), ("rc2", "eager"), ("rc2", "lazy")]  # solver only
 
 
 @pytest.mark.parametrize("domain,problem,other", SMALL)
@@ -26,12 +26,20 @@ def test_every_family_gives_the_enumeration_optimum(domain, problem, other):
     assert frames.shape == (3 * len(FAMILIES), t.n_features)
     best = log_likelihood(frames, ExactSampler(t).fit().predict(frames))
     for backend, cycles in CONFIGS:
-        s = MaxSatSampler(t, backend=backend, cycles=cycles, timeout=None).fit()
+        s = MaxSatSampler(t, backend=backend, cycles=cycles, timeout=None, portfolio=False).fit()
         X = s.predict(frames)
         assert all(s.satisfies(x) for x in X), (backend, cycles)
         gap = best - log_likelihood(frames, X)
         assert np.all(np.abs(gap) <= 1e-6 * t.n_features), (backend, cycles, gap.max())
         assert not s.result_.timed_out.any() and np.all(s.result_.gap_bound == 0)
+        assert not s.result_.by_circuit.any()
+    # the default portfolio: fast path, then the circuit for every other frame (these tasks fit)
+    s = MaxSatSampler(t).fit()
+    X = s.predict(frames)
+    assert np.all(np.abs(best - log_likelihood(frames, X)) <= 1e-6 * t.n_features)
+    assert np.array_equal(s.result_.by_circuit, ~s.result_.fast_path) and s.result_.by_circuit.any()
+    one = np.stack([s.predict(frames[i : i + 1])[0] for i in range(len(frames))])  # frame by frame
+    assert np.all(np.abs(best - log_likelihood(frames, one)) <= 1e-6 * t.n_features)
     X = CompiledSampler(t).fit().predict(frames)
     assert np.all(np.abs(best - log_likelihood(frames, X)) <= 1e-6 * t.n_features)
 
@@ -70,7 +78,7 @@ def test_a_timed_out_frame_reports_a_sound_gap_bound():
     t = task("blocksworld", "p05")
     P = family_frames(t, "all-0", 1)
     best = log_likelihood(P, ExactSampler(t).fit().predict(P))
-    s = MaxSatSampler(t, cycles="lazy", timeout=1e-3).fit()
+    s = MaxSatSampler(t, cycles="lazy", timeout=1e-3, portfolio=False).fit()
     X = s.predict(P)
     assert s.satisfies(X[0])
     res = s.result_

@@ -111,23 +111,28 @@ def test_maxsat_marginals_are_exact_when_enumerable():
 def test_perturb_and_map_estimate_when_not_enumerable():
     t = task("blocksworld", "p05")
     P = make_frames("blocksworld", "p05", 3, seed=2)
-    m = MaxSatSampler(t, max_states=100, marginal_samples=40).fit()
+    m = MaxSatSampler(t, max_states=100, marginal_samples=40, portfolio=False).fit()
     est = m.predict_proba(P)
     assert m.marginals_exact_ is False
     exact = exact_for("blocksworld", "p05").predict_proba(P)
     assert np.abs(est - exact).mean() < 0.1
     S = m.sample(P, 4, random_state=0)
     assert m.samples_exact_ is False and space("blocksworld", "p05").contains_many(S.reshape(-1, t.n_features)).all()
+    # with the portfolio's circuit, the same task gets exact marginals and posterior samples
+    c = MaxSatSampler(t, max_states=100).fit()
+    assert np.allclose(c.predict_proba(P), exact, atol=1e-9) and c.marginals_exact_ is True
+    S = c.sample(P, 4, random_state=0)
+    assert c.samples_exact_ is True and space("blocksworld", "p05").contains_many(S.reshape(-1, t.n_features)).all()
 
 
 def test_timeout_returns_valid_state_and_flags_it():
     t = task("blocksworld", "p05")
     P = make_frames("blocksworld", "p05", 6, seed=4)[:3]
-    m = MaxSatSampler(t, backend="cpsat", timeout=1e-9).fit()
+    m = MaxSatSampler(t, backend="cpsat", timeout=1e-9, portfolio=False).fit()
     X = m.predict(P)
     assert space("blocksworld", "p05").contains_many(X).all()
     assert (m.result_.timed_out | m.result_.fast_path).all()
-    m = MaxSatSampler(t, backend="rc2", timeout=1e-9).fit()
+    m = MaxSatSampler(t, backend="rc2", timeout=1e-9, portfolio=False).fit()
     X = m.predict(P)
     assert space("blocksworld", "p05").contains_many(X).all()
 

@@ -40,6 +40,7 @@ class MaxSatResult:
     solve_ms: np.ndarray  # float[N]: wall time per frame
     cycle_bans: int  # size of the lazy cycle-ban pool after the call
     gap_bound: np.ndarray | None = None  # float[N]: nats the state may be below the optimum (0: optimal)
+    by_circuit: np.ndarray | None = None  # bool[N]: answered by the portfolio's compiled circuit
 
     @property
     def n_timed_out(self) -> int:

@@ -38,6 +38,14 @@ from fss_sat.solve import INFEASIBLE, SatOracle, make_backend
 BACKENDS = ("rc2", "cpsat", "compiled")  # "compiled": delegate to CompiledSampler
 
 
+#: The portfolio's circuit tier: tasks of at most this many features get a compiled circuit
+#: when it fits `PORTFOLIO_MAX_NODES` (a node budget, so the choice is deterministic). Measured:
+#: blocksworld 8 (89 features) compiles in 0.5 s to 85,806 nodes and answers a frame whose
+#: probabilities are all 0 in 7 ms, where CP-SAT takes 72 ms (blocksworld 6: 1.9 against 127 ms);
+#: blocksworld 10 (121 features) passes the budget after about 0.7 s.
+PORTFOLIO_MAX_FEATURES = 128
+PORTFOLIO_MAX_NODES = 200_000
+
 #: CP-SAT presolve costs more than it saves on small models (measured: tables 8x6 1.6 -> 1.0 ms),
 #: and helps on large ones (blocksworld 12: 18 ms median without it, 8 ms with it). Core-based
 #: search goes with it on large models with cycle bans, where frames of low probabilities need
@@ -77,7 +85,10 @@ class MaxSatSampler(Sampler):
     eager; "levels" (cpsat only), "eager" or "lazy": module docstring),
     `cycle_encoding` for eager bans, `marginal_samples` (perturb-and-MAP draws when the
     task is too large to enumerate), `max_states` (enumeration cap for exact marginals) and
-    `fast_path` (skip the solver when the thresholded state is already valid).
+    `fast_path` (skip the solver when the thresholded state is already valid) and
+    `portfolio` (per frame: the fast path, then a compiled circuit when the task is small enough
+    for one, `PORTFOLIO_MAX_FEATURES` and `PORTFOLIO_MAX_NODES`, then the solver; every tier is
+    exact, `result_.by_circuit` says which frames the circuit answered).
     """
 
     def __init__(
@@ -95,6 +106,7 @@ class MaxSatSampler(Sampler):
         max_states: int = 200_000,
         random_state: Any = 0,
         fast_path: bool = True,
+        portfolio: bool = True,
     ) -> None:
         super().__init__(task, threshold=threshold)
         self.backend = backend
@@ -107,6 +119,7 @@ class MaxSatSampler(Sampler):
         self.max_states = max_states
         self.random_state = random_state
         self.fast_path = fast_path
+        self.portfolio = portfolio
 
     # ---------------------------------------------------------------- fitting
     def fit(self, states: np.ndarray | None = None, *, constraints: tuple[Constraint, ...] | None = None) -> MaxSatSampler:
@@ -153,11 +166,25 @@ class MaxSatSampler(Sampler):
                     pos = {u: k for k, u in enumerate(c.nodes)}
                     edges = [(self.task.index[a] + 1, *(pos[x] for x in a[a.index("(") + 1 : -1].split(","))) for a in c.atoms]
                     self._backend.add_acyclic(edges, len(c.nodes))
+        self._circuit = self._portfolio_circuit() if self.backend != "compiled" else None
         self.cycle_bans_: list[tuple[str, ...]] = []
         self._ban_keys: set[tuple[str, ...]] = set()
         self._exact = None
         self.fitted_ = True
         return self
+
+    def _portfolio_circuit(self):
+        """The circuit tier (`CompiledCircuit` of the hard encoding), or None: not asked for,
+        too many features, or past the node budget."""
+        if not self.portfolio or not 0 < self.task.n_features <= PORTFOLIO_MAX_FEATURES:
+            return None
+        from fss_sat.compiled import CompiledCircuit, compile_encoding
+        from fss_sat.compiled.compile import CompileConfig
+
+        try:
+            return CompiledCircuit(compile_encoding(self.encoding_, config=CompileConfig(max_nodes=PORTFOLIO_MAX_NODES, max_seconds=1e9)))
+        except SolverError:
+            return None
 
     @property
     def cycle_mode(self) -> str:
@@ -211,6 +238,8 @@ class MaxSatSampler(Sampler):
         lits = [int(i + 1) if g else -int(i + 1) for i, g in enumerate(greedy)]
         if self.fast_path and self._feas.feasible(lits) and self._cycle_in(greedy) is None:
             return greedy, False, True
+        if self._circuit is not None:
+            return self._circuit.map(weights[None, :] / self.scale)[0], False, False
         if not weights.any():  # every valid state is optimal 
             return self._repair(lits), False, False
         deadline = None if self.timeout is None else time.perf_counter() + self.timeout
@@ -264,12 +293,25 @@ class MaxSatSampler(Sampler):
         fast = np.zeros(N, dtype=bool)
         ms = np.zeros(N)
         gap = np.zeros(N)
+        by_circuit = np.zeros(N, dtype=bool)
+        if self._circuit is not None:  # fast path per frame, then one batched circuit pass
+            t0 = time.perf_counter()
+            for r in range(N):
+                out[r] = W[r] > 0
+                fast[r] = self.fast_path and self.satisfies(out[r])
+            rest = np.flatnonzero(~fast)
+            if rest.size:
+                out[rest] = self._circuit.map(W[rest] / self.scale)
+                by_circuit[rest] = True
+            ms[:] = (time.perf_counter() - t0) * 1e3 / max(1, N)
+            self.result_ = MaxSatResult(timed, fast, ms, len(self.cycle_bans_), gap, by_circuit)
+            return out
         for r in range(N):
             t0 = time.perf_counter()
             out[r], timed[r], fast[r] = self._solve_frame(W[r])
             ms[r] = (time.perf_counter() - t0) * 1e3
             gap[r] = self._gap / self.scale
-        self.result_ = MaxSatResult(timed, fast, ms, len(self.cycle_bans_), gap)
+        self.result_ = MaxSatResult(timed, fast, ms, len(self.cycle_bans_), gap, by_circuit)
         return out
 
     # ---------------------------------------------------------------- marginals
@@ -294,6 +336,9 @@ class MaxSatSampler(Sampler):
             out = self._compiled().predict_proba(arr)
             self.marginals_exact_ = self._backend.marginals_exact_
             return out
+        if self._circuit is not None:  # exact, in linear passes
+            self.marginals_exact_ = True
+            return np.clip(self._circuit.marginals(log_odds(arr, self.threshold)), 0.0, 1.0)
         exact = self._exact_sampler()
         if exact is not None:
             exact.threshold = self.threshold
@@ -322,6 +367,9 @@ class MaxSatSampler(Sampler):
             out = self._compiled().sample(arr, n, rng)
             self.samples_exact_ = self._backend.samples_exact_
             return out
+        if self._circuit is not None:
+            self.samples_exact_ = True
+            return self._circuit.sample(log_odds(arr, self.threshold), n, rng)
         exact = self._exact_sampler()
         if exact is not None:
             exact.threshold = self.threshold
