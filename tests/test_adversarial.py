@@ -103,3 +103,14 @@ def test_sample_cli_writes_timed_out_and_gap_bound_columns(tmp_path):
         assert lines[0].endswith(",timed_out,gap_bound")
         assert [line.rsplit(",", 2)[1:] for line in lines[1:]] == [["0", gap]] * 3
         assert read_states(t, out).shape == (3, t.n_features)  # the status columns read back as metadata
+
+
+def test_a_repeated_frame_is_answered_from_memory_with_the_same_state():
+    t = task("blocksworld", "p05")
+    s = MaxSatSampler(t, portfolio=False).fit()
+    P = np.concatenate([family_frames(t, "all-0", 1), family_frames(t, "noisy-2", 2, seed=3)])
+    first = s.predict(P)
+    assert len(s._solved) == int((~s.result_.fast_path).sum())
+    again = s.predict(P[::-1])
+    assert np.array_equal(again, first[::-1]) and not s.result_.timed_out.any()
+    assert np.all(s.result_.gap_bound == 0)

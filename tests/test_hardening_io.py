@@ -297,7 +297,7 @@ def test_states_out_of_memory_is_one_line(capsys, tmp_path, monkeypatch):
 def _maxsat(backend: str):
     from fss_sat.samplers import MaxSatSampler
 
-    return MaxSatSampler(_t(), backend=backend).fit()
+    return MaxSatSampler(_t(), backend=backend, portfolio=False).fit()  # the solver itself, not the circuit tier
 
 
 def test_rc2_all_zero_weights_matches_cpsat_and_is_valid():

@@ -36,12 +36,13 @@ def exact_for(domain, problem):
     return _exact[domain, problem]
 
 
+@pytest.mark.parametrize("portfolio", [False, True])
 @pytest.mark.parametrize("backend", ["rc2", "cpsat"])
 @pytest.mark.parametrize("domain,problem", ORACLE)
-def test_maxsat_matches_enumeration(domain, problem, backend):
+def test_maxsat_matches_enumeration(domain, problem, backend, portfolio):
     t = task(domain, problem)
     P = make_frames(domain, problem, 200, seed=hash((domain, problem)) % 1000)
-    m = MaxSatSampler(t, backend=backend, timeout=None).fit()
+    m = MaxSatSampler(t, backend=backend, timeout=None, portfolio=portfolio).fit()
     X = m.predict(P)
     ex = exact_for(domain, problem)
     E = ex.predict(P)
@@ -151,7 +152,7 @@ _ms: dict = {}
 
 def _cached_maxsat(backend):
     if backend not in _ms:
-        _ms[backend] = MaxSatSampler(task("blocksworld", "p04"), backend=backend, timeout=None).fit()
+        _ms[backend] = MaxSatSampler(task("blocksworld", "p04"), backend=backend, timeout=None, portfolio=False).fit()
     return _ms[backend]
 
 

@@ -16,10 +16,10 @@ Speed-ups that keep the answer exact:
   shows, re-solving (the pool is kept across frames). Lazy bans stall when every probability
   is low: the cheapest assignment is a cycle at every re-solve (measured by
   `benchmarks/bench_adversarial.py`);
-- each backend is built once per task (`fss_sat.solve.make_backend`): cpsat keeps one model
-  and changes only the objective; rc2 starts each solve from a cached hard-clause formula.
-A frame whose solve passes `timeout` seconds returns the best valid state found so far and is
-flagged in `result_.timed_out`.
+- each backend is built once per task (`fss_sat.solve.make_backend`; cpsat changes only the
+  objective, rc2 restarts from a cached formula), and a frame solved to optimality before is
+  answered from memory (`SOLVED_CACHE` frames, keyed by its integer weights).
+A frame whose solve passes `timeout` returns the best valid state found, flagged in `result_`.
 """
 
 from __future__ import annotations
@@ -44,6 +44,7 @@ BACKENDS = ("rc2", "cpsat", "compiled")  # "compiled": delegate to CompiledSampl
 #: probabilities are all 0 in 7 ms, where CP-SAT takes 72 ms (blocksworld 6: 1.9 against 127 ms);
 #: blocksworld 10 (121 features) passes the budget after about 0.7 s.
 PORTFOLIO_MAX_FEATURES = 128
+SOLVED_CACHE = 1024  # optimal states kept per fitted sampler, by the frame's integer weights
 PORTFOLIO_MAX_NODES = 200_000
 
 #: CP-SAT presolve costs more than it saves on small models (measured: tables 8x6 1.6 -> 1.0 ms),
@@ -169,6 +170,7 @@ class MaxSatSampler(Sampler):
         self._circuit = self._portfolio_circuit() if self.backend != "compiled" else None
         self.cycle_bans_: list[tuple[str, ...]] = []
         self._ban_keys: set[tuple[str, ...]] = set()
+        self._solved: dict[bytes, np.ndarray] = {}  # integer weights -> optimal state
         self._exact = None
         self.fitted_ = True
         return self
@@ -308,9 +310,15 @@ class MaxSatSampler(Sampler):
             return out
         for r in range(N):
             t0 = time.perf_counter()
-            out[r], timed[r], fast[r] = self._solve_frame(W[r])
+            key = W[r].tobytes()  # a frame solved to optimality before (an estimator seeing nothing repeats itself)
+            if key in self._solved:
+                out[r] = self._solved[key]
+            else:
+                out[r], timed[r], fast[r] = self._solve_frame(W[r])
+                if not timed[r] and not fast[r] and len(self._solved) < SOLVED_CACHE:
+                    self._solved[key] = out[r].copy()
             ms[r] = (time.perf_counter() - t0) * 1e3
-            gap[r] = self._gap / self.scale
+            gap[r] = self._gap / self.scale if timed[r] else 0.0
         self.result_ = MaxSatResult(timed, fast, ms, len(self.cycle_bans_), gap, by_circuit)
         return out
 
