@@ -16,7 +16,8 @@ from fss_sat.evaluation.adversarial import FAMILIES, family_frames
 from fss_sat.samplers import CompiledSampler, ExactSampler, MaxSatSampler, log_likelihood
 
 SMALL = [("blocksworld", "p04", "p03"), ("tables", "p02", "p01"), ("hanoi", "p03", "p04"), ("gripper", "p01", "p02")]
-CONFIGS = [("cpsat", "eager"), ("cpsat", "levels"), ("cpsat", "lazy"), ("rc2", "eager"), ("rc2", "lazy")]  # solver only
+CONFIGS = [("cpsat", "auto"), ("cpsat", "eager"), ("cpsat", "levels"), ("cpsat", "lazy"),
+           ("rc2", "auto"), ("rc2", "eager"), ("rc2", "lazy")]  # the solver tier alone
 
 
 @pytest.mark.parametrize("domain,problem,other", SMALL)
@@ -69,7 +70,7 @@ def test_levels_need_cpsat_and_unknown_modes_are_refused():
         MaxSatSampler(t, backend="rc2", cycles="levels").fit()
     with pytest.raises(InputError, match="cycles must be"):
         MaxSatSampler(t, cycles="sometimes").fit()
-    assert MaxSatSampler(t).cycle_mode == "eager" and MaxSatSampler(t, backend="rc2").cycle_mode == "eager"
+    assert MaxSatSampler(t).cycle_mode == "auto" and MaxSatSampler(t, backend="rc2", cycles="eager").cycle_mode == "eager"
 
 
 def test_a_timed_out_frame_reports_a_sound_gap_bound():

@@ -8,8 +8,10 @@ nats of the true optimum (each of F weights is off by at most half a unit, on bo
 Speed-ups that keep the answer exact:
 - *fast path*: when the thresholded state already satisfies the hard constraints it is the
   unconstrained optimum, hence the constrained one; no MaxSAT call is made;
-- *acyclicity* (`cycles`): `"eager"` (the default, both backends) adds the transitive-closure
-  clauses; `"levels"` (cpsat) gives CP-SAT one level integer per node of each acyclic
+- *acyclicity* (`cycles`): `"auto"` (the default) solves with lazy bans, but a frame with
+  fewer atoms above the threshold than half the exactly-one groups (evidence too thin for any
+  valid state) or past `tiers.AUTO_BANS_PER_FRAME` new bans with the closure encoding;
+  `"eager"` adds the transitive-closure clauses; `"levels"` (cpsat) gives CP-SAT one level integer per node of each acyclic
   relation and enforces `level(a) > level(b)` whenever edge `a -> b` is true, native and
   exact but with a weak linear relaxation (blocksworld 8, every p = 0: 10 s timeouts against
   85 ms eager); `"lazy"` leaves acyclicity out of the solver and bans each cycle a solution
@@ -17,8 +19,8 @@ Speed-ups that keep the answer exact:
   is low: the cheapest assignment is a cycle at every re-solve (measured by
   `benchmarks/bench_adversarial.py`);
 - each backend is built once per task (`fss_sat.solve.make_backend`; cpsat changes only the
-  objective, rc2 restarts from a cached formula), and a frame solved to optimality before is
-  answered from memory (`SOLVED_CACHE` frames, keyed by its integer weights).
+  objective, rc2 restarts from a cached formula), and a frame solved before gets the same
+  answer from memory, timeout flag and gap included (`SOLVED_CACHE` frames, by integer weights).
 A frame whose solve passes `timeout` returns the best valid state found, flagged in `result_`.
 """
 
@@ -33,46 +35,10 @@ from fss_sat.constraints.base import Constraint, ConstraintConfig, find_cycle
 from fss_sat.encode import Encoding, encode
 from fss_sat.errors import InputError, SolverError, StateSpaceError
 from fss_sat.samplers.base import MaxSatResult, Sampler, log_odds, rng_of
+from fss_sat.samplers.tiers import AUTO_BANS_PER_FRAME, SOLVED_CACHE, cpsat_backend, portfolio_circuit
 from fss_sat.solve import INFEASIBLE, SatOracle, make_backend
 
 BACKENDS = ("rc2", "cpsat", "compiled")  # "compiled": delegate to CompiledSampler
-
-
-#: The portfolio's circuit tier: tasks of at most this many features get a compiled circuit
-#: when it fits `PORTFOLIO_MAX_NODES` (a node budget, so the choice is deterministic). Measured:
-#: blocksworld 8 (89 features) compiles in 0.5 s to 85,806 nodes and answers a frame whose
-#: probabilities are all 0 in 7 ms, where CP-SAT takes 72 ms (blocksworld 6: 1.9 against 127 ms);
-#: blocksworld 10 (121 features) passes the budget after about 0.7 s.
-PORTFOLIO_MAX_FEATURES = 128
-SOLVED_CACHE = 1024  # optimal states kept per fitted sampler, by the frame's integer weights
-PORTFOLIO_MAX_NODES = 200_000
-
-#: CP-SAT presolve costs more than it saves on small models (measured: tables 8x6 1.6 -> 1.0 ms),
-#: and helps on large ones (blocksworld 12: 18 ms median without it, 8 ms with it). Core-based
-#: search goes with it on large models with cycle bans, where frames of low probabilities need
-#: strong lower bounds (blocksworld 12, all p = 0.1: 6.0 s -> 0.7 s median), and stays off
-#: elsewhere (tables 8x6, all p = 0.1: 2.9 -> 32 ms with it)
-PRESOLVE_MIN_VARS = 200
-
-
-def _cpsat_backend(enc: Encoding):
-    """The cpsat backend for an encoding: cardinality groups as native AtMostOne / ExactlyOne
-    (no auxiliaries), the rest as clauses; presolve only on large models."""
-    hard: list[list[int]] = []
-    eo: list[list[int]] = []
-    amo: list[list[int]] = []
-    n_vars = enc.n_features
-    for g in enc.groups:
-        c = enc.constraints[g.constraint]
-        if c.kind in ("at_most_one", "exactly_one"):
-            (eo if c.kind == "exactly_one" else amo).append([enc.var(a) for a in c.atoms])
-        else:
-            for cl in enc.clauses[g.start : g.end]:
-                hard.append(list(cl))
-                n_vars = max(n_vars, max(abs(v) for v in cl))
-    big = n_vars >= PRESOLVE_MIN_VARS
-    cyclic = any(c.kind == "acyclic" for c in enc.constraints)
-    return make_backend("cpsat", hard, enc.n_vars, exactly_one=eo, at_most_one=amo, presolve=big, core=big and cyclic)
 
 
 class MaxSatSampler(Sampler):
@@ -82,8 +48,8 @@ class MaxSatSampler(Sampler):
     and samples from a compiled circuit, `CompiledSampler`, which itself falls back to CP-SAT
     past its budget), `rules` (constraint rules, default
     all sound ones), `threshold`, `timeout` (seconds per frame, None for no limit), `scale`
-    (integer weight units per nat, at least 1e6 for the exactness bound), `cycles` ("auto":
-    eager; "levels" (cpsat only), "eager" or "lazy": module docstring),
+    (integer weight units per nat, at least 1e6 for the exactness bound), `cycles` ("auto",
+    "levels" (cpsat only), "eager" or "lazy": module docstring),
     `cycle_encoding` for eager bans, `marginal_samples` (perturb-and-MAP draws when the
     task is too large to enumerate), `max_states` (enumeration cap for exact marginals) and
     `fast_path` (skip the solver when the thresholded state is already valid) and
@@ -132,11 +98,14 @@ class MaxSatSampler(Sampler):
         if self.backend not in BACKENDS:
             raise InputError(f"unknown MaxSAT backend '{self.backend}': choose from {', '.join(BACKENDS)}")
         mode = self.cycle_mode
+        self._eager: Any = None  # "auto": builds the closure backend a stalling frame switches to
+        self._eager_backend: Any = None
         cfg = ConstraintConfig(cycle_encoding=self.cycle_encoding, cooc_max_states=self.max_states)
         cons = constraints if constraints is not None else derive_constraints(self.task, rules=self.rules, cooc_states=states, config=cfg)
         self.constraints_ = cons
         self.encoding_ = encode(self.task, cons, cfg)
-        if mode in ("lazy", "levels"):
+        self._sparse = sum(c.kind == "exactly_one" for c in cons) / 2  # fewer true atoms: a frame lacking evidence
+        if mode in ("lazy", "levels", "auto"):
             self._acyclic = [c for c in cons if c.kind == "acyclic"]
             base = encode(self.task, [c for c in cons if c.kind != "acyclic"], cfg)
         else:
@@ -160,44 +129,33 @@ class MaxSatSampler(Sampler):
             ).fit(states, constraints=cons)
         elif self.backend == "rc2":
             self._backend = make_backend("rc2", clauses, base.n_vars)
+            if mode == "auto" and self._acyclic:
+                self._eager = lambda: make_backend("rc2", [list(c) for c in self.encoding_.clauses], self.encoding_.n_vars)
         else:
-            self._backend = _cpsat_backend(base)
+            self._backend = cpsat_backend(base)
             if mode == "levels":
                 for c in self._acyclic:
                     pos = {u: k for k, u in enumerate(c.nodes)}
                     edges = [(self.task.index[a] + 1, *(pos[x] for x in a[a.index("(") + 1 : -1].split(","))) for a in c.atoms]
                     self._backend.add_acyclic(edges, len(c.nodes))
-        self._circuit = self._portfolio_circuit() if self.backend != "compiled" else None
+            if mode == "auto" and self._acyclic:
+                self._eager = lambda: cpsat_backend(self.encoding_)
+        self._circuit = portfolio_circuit(self.encoding_) if self.portfolio and self.backend != "compiled" else None
         self.cycle_bans_: list[tuple[str, ...]] = []
         self._ban_keys: set[tuple[str, ...]] = set()
-        self._solved: dict[bytes, np.ndarray] = {}  # integer weights -> optimal state
+        self._solved: dict[bytes, tuple] = {}  # integer weights -> (state, timed out, gap bound)
         self._exact = None
         self.fitted_ = True
         return self
 
-    def _portfolio_circuit(self):
-        """The circuit tier (`CompiledCircuit` of the hard encoding), or None: not asked for,
-        too many features, or past the node budget."""
-        if not self.portfolio or not 0 < self.task.n_features <= PORTFOLIO_MAX_FEATURES:
-            return None
-        from fss_sat.compiled import CompiledCircuit, compile_encoding
-        from fss_sat.compiled.compile import CompileConfig
-
-        try:
-            return CompiledCircuit(compile_encoding(self.encoding_, config=CompileConfig(max_nodes=PORTFOLIO_MAX_NODES, max_seconds=1e9)))
-        except SolverError:
-            return None
-
     @property
     def cycle_mode(self) -> str:
-        """The acyclicity encoding in use: `cycles`, with "auto" resolved for the backend."""
+        """The acyclicity encoding in use (`cycles`, validated against the backend)."""
         if self.cycles not in ("auto", "levels", "eager", "lazy"):
             raise InputError(f"cycles must be 'auto', 'levels', 'eager' or 'lazy', got '{self.cycles}'")
         if self.cycles == "levels" and self.backend == "rc2":
-            raise InputError("cycles='levels' needs the cpsat backend (rc2 takes 'eager' or 'lazy')")
-        if self.cycles != "auto":
-            return self.cycles
-        return "eager"  # measured by benchmarks/bench_adversarial.py: see the README
+            raise InputError("cycles='levels' needs the cpsat backend (rc2 takes 'auto', 'eager' or 'lazy')")
+        return self.cycles
 
     # ---------------------------------------------------------------- solving
     def integer_weights(self, P: np.ndarray) -> np.ndarray:
@@ -245,9 +203,12 @@ class MaxSatSampler(Sampler):
         if not weights.any():  # every valid state is optimal 
             return self._repair(lits), False, False
         deadline = None if self.timeout is None else time.perf_counter() + self.timeout
+        backend, bans = self._backend, 0
+        if self._eager is not None and int(greedy.sum()) < self._sparse:  # lazy bans would stall
+            backend = self._eager_backend = self._eager_backend or self._eager()
         while True:
             left = None if deadline is None else max(1e-3, deadline - time.perf_counter())
-            res = self._backend.solve(weights=weights, timeout=left)
+            res = backend.solve(weights=weights, timeout=left)
             if res.status == INFEASIBLE:
                 raise SolverError("the hard constraints are unsatisfiable")
             if res.bound is not None:  # a bound without lazy bans is a bound with them too
@@ -261,6 +222,9 @@ class MaxSatSampler(Sampler):
             if cyc is None:
                 return bits, timed_out, False
             self._add_ban(cyc)
+            bans += 1
+            if self._eager is not None and bans > AUTO_BANS_PER_FRAME:  # lazy bans stall: the closure
+                backend = self._eager_backend = self._eager_backend or self._eager()
             if timed_out or (deadline is not None and time.perf_counter() > deadline):
                 return self._repair(lits), True, False
 
@@ -310,15 +274,15 @@ class MaxSatSampler(Sampler):
             return out
         for r in range(N):
             t0 = time.perf_counter()
-            key = W[r].tobytes()  # a frame solved to optimality before (an estimator seeing nothing repeats itself)
+            key = W[r].tobytes()  # a frame solved before (an estimator seeing nothing repeats itself)
             if key in self._solved:
-                out[r] = self._solved[key]
+                out[r], timed[r], gap[r] = self._solved[key]
             else:
                 out[r], timed[r], fast[r] = self._solve_frame(W[r])
-                if not timed[r] and not fast[r] and len(self._solved) < SOLVED_CACHE:
-                    self._solved[key] = out[r].copy()
+                gap[r] = self._gap / self.scale if timed[r] else 0.0
+                if not fast[r] and len(self._solved) < SOLVED_CACHE:
+                    self._solved[key] = (out[r].copy(), timed[r], gap[r])
             ms[r] = (time.perf_counter() - t0) * 1e3
-            gap[r] = self._gap / self.scale if timed[r] else 0.0
         self.result_ = MaxSatResult(timed, fast, ms, len(self.cycle_bans_), gap, by_circuit)
         return out
 

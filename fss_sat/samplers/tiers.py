@@ -1,0 +1,71 @@
+"""The solver tiers of the MaxSAT portfolio (`MaxSatSampler`), and the measurements behind them.
+
+Per frame: the fast path (the thresholded state is valid), then a compiled circuit when the
+task is small enough for one, then the solver. With `cycles="auto"` the solver itself starts
+from lazy cycle bans (cheapest on noisy views) and switches to the transitive-closure encoding
+for a frame that keeps producing cycles (frames of low probabilities, where lazy bans stall).
+"""
+
+from __future__ import annotations
+
+from fss_sat.encode import Encoding
+from fss_sat.errors import SolverError
+from fss_sat.solve import make_backend
+
+#: The portfolio's circuit tier: tasks of at most this many features get a compiled circuit
+#: when it fits `PORTFOLIO_MAX_NODES` (a node budget, so the choice is deterministic). Measured:
+#: blocksworld 8 (89 features) compiles in 0.5 s to 85,806 nodes and answers a frame whose
+#: probabilities are all 0 in 7 ms, where CP-SAT takes 72 ms (blocksworld 6: 1.9 against 127 ms);
+#: blocksworld 10 (121 features) passes the budget after about 0.7 s.
+PORTFOLIO_MAX_FEATURES = 128
+SOLVED_CACHE = 1024  # frames answered from memory per fitted sampler, by their integer weights
+PORTFOLIO_MAX_NODES = 200_000
+
+#: CP-SAT presolve costs more than it saves on small models (measured: tables 8x6 1.6 -> 1.0 ms),
+#: and helps on large ones (blocksworld 12: 18 ms median without it, 8 ms with it). Core-based
+#: search goes with it on large models with cycle bans, where frames of low probabilities need
+#: strong lower bounds (blocksworld 12, all p = 0.1: 6.0 s -> 0.7 s median), and stays off
+#: elsewhere (tables 8x6, all p = 0.1: 2.9 -> 32 ms with it)
+PRESOLVE_MIN_VARS = 200
+
+
+def cpsat_backend(enc: Encoding):
+    """The cpsat backend for an encoding: cardinality groups as native AtMostOne / ExactlyOne
+    (no auxiliaries), the rest as clauses; presolve only on large models."""
+    hard: list[list[int]] = []
+    eo: list[list[int]] = []
+    amo: list[list[int]] = []
+    n_vars = enc.n_features
+    for g in enc.groups:
+        c = enc.constraints[g.constraint]
+        if c.kind in ("at_most_one", "exactly_one"):
+            (eo if c.kind == "exactly_one" else amo).append([enc.var(a) for a in c.atoms])
+        else:
+            for cl in enc.clauses[g.start : g.end]:
+                hard.append(list(cl))
+                n_vars = max(n_vars, max(abs(v) for v in cl))
+    big = n_vars >= PRESOLVE_MIN_VARS
+    cyclic = any(c.kind == "acyclic" for c in enc.constraints)
+    return make_backend("cpsat", hard, enc.n_vars, exactly_one=eo, at_most_one=amo, presolve=big, core=big and cyclic)
+
+
+
+#: `cycles="auto"`: a frame that needs more than this many new lazy bans is solved again with
+#: the transitive-closure encoding. Measured (CP-SAT): noisy views of blocksworld 12 / 20 need
+#: 1-3 bans in all (lazy 25 / 18 ms median, closure 32 / 70 ms); frames with every p = 0 need
+#: hundreds and time out at 10 s, where the closure takes 85 ms on blocksworld 8.
+AUTO_BANS_PER_FRAME = 8
+
+
+def portfolio_circuit(enc: Encoding):
+    """The circuit tier: a `CompiledCircuit` of the hard encoding, or None when the task has
+    more than `PORTFOLIO_MAX_FEATURES` features or the circuit passes `PORTFOLIO_MAX_NODES`."""
+    if not 0 < enc.n_features <= PORTFOLIO_MAX_FEATURES:
+        return None
+    from fss_sat.compiled import CompiledCircuit, compile_encoding
+    from fss_sat.compiled.compile import CompileConfig
+
+    try:
+        return CompiledCircuit(compile_encoding(enc, config=CompileConfig(max_nodes=PORTFOLIO_MAX_NODES, max_seconds=1e9)))
+    except SolverError:
+        return None
