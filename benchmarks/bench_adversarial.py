@@ -3,8 +3,11 @@
 Families (`fss_sat.evaluation.adversarial`): every atom at 0, 0.01, 0.1, 0.5 or 0.9; uniform
 random; noisy views of random-walk states at sigma 1, 2, 4; a noisy view of a state of another
 problem of the same domain. For each problem and family prints a markdown row: greedy's median
-ms per frame and the default `MaxSatSampler`'s (CP-SAT) median / p99 / max ms, its timeouts at
-`--timeout` and the largest gap bound reported. `--modes` adds rows for other acyclicity
+ms per frame (fitted on 2,000 random-walk states) and the default `MaxSatSampler`'s (the portfolio: fast path, circuit, CP-SAT
+with `cycles="auto"`) median / p99 / max ms, its timeouts at `--timeout` and the largest gap
+bound reported. A family's frames are solved one `predict` call each, in order; repeated
+frames (the constant families) are answered from the sampler's memory after the first, so
+their max is the first solve. `--modes` adds rows for other acyclicity
 encodings (`cpsat:lazy`, `cpsat:levels`, `rc2:eager`, ...), measured in the same run.
 
 Run: python benchmarks/bench_adversarial.py [--frames 10] [--quick] [--timeout 10] [--modes cpsat:lazy,cpsat:levels]
@@ -18,6 +21,7 @@ import time
 import numpy as np
 
 from fss_sat.evaluation.adversarial import FAMILIES, family_frames
+from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.problems import generated_task
 from fss_sat.samplers import GreedyCoocSampler, MaxSatSampler
 
@@ -61,8 +65,8 @@ def main() -> None:
         if args.only and label not in args.only.split(","):
             continue
         t, o = generated_task(domain, *size), generated_task(domain, *other_size)
-        greedy = GreedyCoocSampler(t).fit()
-        samplers = [("default (cpsat, eager)", MaxSatSampler(t, timeout=args.timeout).fit())]
+        greedy = GreedyCoocSampler(t).fit(random_walk(t, 2000, random_state=1).states)  # its co-occurrence reference
+        samplers = [("default", MaxSatSampler(t, timeout=args.timeout).fit())]
         samplers += [(f"{b}, {c}", MaxSatSampler(t, backend=b, cycles=c, timeout=args.timeout).fit()) for b, c in modes]
         for family in FAMILIES:
             P = family_frames(t, family, frames, seed=0, other=o)
