@@ -34,7 +34,8 @@ make = dict(bench_grounding.problems(quick=False) + bench_grounding.problems(qui
 domain, problem = make()
 t0 = time.perf_counter(); task = load_task(domain, problem); load_s = time.perf_counter() - t0
 t0 = time.perf_counter(); s = MaxSatSampler(task).fit(); fit_s = time.perf_counter() - t0
-g = GreedyCoocSampler(task).fit()
+from fss_sat.evaluation.trajectories import random_walk
+g = GreedyCoocSampler(task).fit(random_walk(task, 2000, random_state=1).states)
 row = {"problem": name, "features": task.n_features, "actions": len(task.actions), "load_s": load_s,
        "fit_s": fit_s, "clauses": len(s.encoding_.clauses)}
 for fam in ("noisy-2", "uniform"):
