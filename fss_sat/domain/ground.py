@@ -43,6 +43,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Collection, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from itertools import accumulate
 from operator import itemgetter
 from typing import TYPE_CHECKING
 
@@ -150,13 +151,8 @@ def relaxed_exploration(
 def relaxed_prune(actions: Sequence[GroundAction], init: Iterable[int]) -> tuple[GroundAction, ...]:
     """The ground actions applicable in the delete relaxation from `init`, in their order."""
     need, _ = _relaxed_counts(actions, init)
-    out: list[GroundAction] = []
-    k = 0
-    for a in actions:
-        if need[k] == 0:
-            out.append(a)
-        k += 1 + len(a.cond)
-    return tuple(out)
+    starts = accumulate((1 + len(a.cond) for a in actions), initial=0)  # each action's trigger
+    return tuple(a for a, k in zip(actions, starts) if need[k] == 0)
 
 
 def relaxed_atoms(actions: Sequence[GroundAction], init: Iterable[int]) -> set[int]:
