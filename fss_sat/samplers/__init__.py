@@ -43,12 +43,13 @@ if TYPE_CHECKING:
 
 def _maxsat_fallback(sampler: Any) -> Any:
     """`CompiledSampler`'s default fallback: MaxSAT with its backend, rules, threshold, timeout
-    and state cap (unfitted; the compiled sampler fits it)."""
+    and state cap (unfitted; the compiled sampler fits it). No circuit tier: the circuit is
+    what just failed to compile."""
     from fss_sat.samplers.maxsat import MaxSatSampler
 
     return MaxSatSampler(
         sampler.task, backend=sampler.backend, rules=sampler.rules, threshold=sampler.threshold,
-        timeout=sampler.timeout, max_states=sampler.max_states,
+        timeout=sampler.timeout, max_states=sampler.max_states, portfolio=False,
     )
 
 

@@ -120,7 +120,7 @@ class MaxSatSampler(Sampler):
             def cpsat() -> MaxSatSampler:
                 return MaxSatSampler(
                     self.task, backend="cpsat", rules=self.rules, threshold=self.threshold,
-                    timeout=self.timeout, max_states=self.max_states,
+                    timeout=self.timeout, max_states=self.max_states, portfolio=False,  # the circuit failed
                 )
 
             self._backend = CompiledSampler(
