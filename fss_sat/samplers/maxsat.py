@@ -10,14 +10,16 @@ Speed-ups that keep the answer exact:
   unconstrained optimum, hence the constrained one; no MaxSAT call is made;
 - *acyclicity* (`cycles`): `"auto"` (the default) solves with lazy bans, but a frame with
   fewer atoms above the threshold than half the exactly-one groups (evidence too thin for any
-  valid state) or past `tiers.AUTO_BANS_PER_FRAME` new bans with the closure encoding;
-  `"eager"` adds the transitive-closure clauses; `"levels"` (cpsat) gives CP-SAT one level integer per node of each acyclic
-  relation and enforces `level(a) > level(b)` whenever edge `a -> b` is true, native and
-  exact but with a weak linear relaxation (blocksworld 8, every p = 0: 10 s timeouts against
-  85 ms eager); `"lazy"` leaves acyclicity out of the solver and bans each cycle a solution
-  shows, re-solving (the pool is kept across frames). Lazy bans stall when every probability
-  is low: the cheapest assignment is a cycle at every re-solve (measured by
-  `benchmarks/bench_adversarial.py`);
+  valid state) or past `tiers.AUTO_BANS_PER_FRAME` new bans switches to the strong encoding:
+  with cpsat, `"levels"` when every acyclic relation is functional (`tiers.ranked_backend`),
+  else the closure; with rc2, the closure. `"levels"` (cpsat) gives CP-SAT one level integer
+  per node of each acyclic relation, `level(a) > level(b)` enforced whenever edge `a -> b` is
+  true, plus the forest cuts of `fss_sat.constraints.forest` for functional relations (without
+  them the linear relaxation is weak: blocksworld 8, every p = 0, 10 s timeouts); `"eager"`
+  adds the transitive-closure clauses; `"lazy"` leaves acyclicity out of the solver and bans
+  each cycle a solution shows, re-solving (the pool is kept across frames). Lazy bans are the
+  cheapest on noisy views and stall when every probability is low: the cheapest assignment is
+  a cycle at every re-solve (measured by `benchmarks/bench_adversarial.py`);
 - each backend is built once per task (`fss_sat.solve.make_backend`; cpsat changes only the
   objective, rc2 restarts from a cached formula), and a frame solved before gets the same
   answer from memory, timeout flag and gap included (`SOLVED_CACHE` frames, by integer weights).
@@ -35,7 +37,7 @@ from fss_sat.constraints.base import Constraint, ConstraintConfig, find_cycle
 from fss_sat.encode import Encoding, encode
 from fss_sat.errors import InputError, SolverError, StateSpaceError
 from fss_sat.samplers.base import MaxSatResult, Sampler, log_odds, rng_of
-from fss_sat.samplers.tiers import AUTO_BANS_PER_FRAME, SOLVED_CACHE, cpsat_backend, portfolio_circuit
+from fss_sat.samplers.tiers import AUTO_BANS_PER_FRAME, SOLVED_CACHE, cpsat_backend, portfolio_circuit, ranked_backend
 from fss_sat.solve import INFEASIBLE, SatOracle, make_backend
 
 BACKENDS = ("rc2", "cpsat", "compiled")  # "compiled": delegate to CompiledSampler
@@ -131,15 +133,12 @@ class MaxSatSampler(Sampler):
             self._backend = make_backend("rc2", clauses, base.n_vars)
             if mode == "auto" and self._acyclic:
                 self._eager = lambda: make_backend("rc2", [list(c) for c in self.encoding_.clauses], self.encoding_.n_vars)
+        elif mode == "levels":
+            self._backend, _ = ranked_backend(base, self._acyclic, self.task.index)
         else:
             self._backend = cpsat_backend(base)
-            if mode == "levels":
-                for c in self._acyclic:
-                    pos = {u: k for k, u in enumerate(c.nodes)}
-                    edges = [(self.task.index[a] + 1, *(pos[x] for x in a[a.index("(") + 1 : -1].split(","))) for a in c.atoms]
-                    self._backend.add_acyclic(edges, len(c.nodes))
             if mode == "auto" and self._acyclic:
-                self._eager = lambda: cpsat_backend(self.encoding_)
+                self._eager = lambda: self._strong_backend(base)
         self._circuit = portfolio_circuit(self.encoding_) if self.portfolio and self.backend != "compiled" else None
         self.cycle_bans_: list[tuple[str, ...]] = []
         self._ban_keys: set[tuple[str, ...]] = set()
@@ -147,6 +146,12 @@ class MaxSatSampler(Sampler):
         self._exact = None
         self.fitted_ = True
         return self
+
+    def _strong_backend(self, base: Encoding):
+        """The cpsat backend a stalling frame switches to: levels with forest cuts when every
+        acyclic relation is functional, else the closure encoding."""
+        backend, strong = ranked_backend(base, self._acyclic, self.task.index)
+        return backend if strong else cpsat_backend(self.encoding_)
 
     @property
     def cycle_mode(self) -> str:

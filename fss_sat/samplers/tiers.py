@@ -8,6 +8,11 @@ for a frame that keeps producing cycles (frames of low probabilities, where lazy
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+from fss_sat.constraints.base import Constraint, edge_of
+from fss_sat.constraints.forest import forest_cuts
 from fss_sat.encode import Encoding
 from fss_sat.errors import SolverError
 from fss_sat.solve import make_backend
@@ -21,17 +26,18 @@ PORTFOLIO_MAX_FEATURES = 128
 SOLVED_CACHE = 1024  # frames answered from memory per fitted sampler, by their integer weights
 PORTFOLIO_MAX_NODES = 200_000
 
-#: CP-SAT presolve costs more than it saves on small models (measured: tables 8x6 1.6 -> 1.0 ms),
-#: and helps on large ones (blocksworld 12: 18 ms median without it, 8 ms with it). Core-based
-#: search goes with it on large models with cycle bans, where frames of low probabilities need
-#: strong lower bounds (blocksworld 12, all p = 0.1: 6.0 s -> 0.7 s median), and stays off
-#: elsewhere (tables 8x6, all p = 0.1: 2.9 -> 32 ms with it)
-PRESOLVE_MIN_VARS = 200
+#: CP-SAT presolve costs more than it saves on small models (measured: tables 8x6 1.6 -> 1.0 ms
+#: without it), and helps from about a hundred variables on (blocksworld 12, 181 features, lazy
+#: bans: noisy views 5.1 / 12.9 / 14.8 ms median at sigma 1 / 2 / 4 without it, 3.5 / 3.8 /
+#: 5.4 ms with it). Core-based search goes with it on large models holding the closure, where
+#: frames of low probabilities need strong lower bounds (blocksworld 12, all p = 0.1: 6.0 s ->
+#: 0.7 s median), and stays off elsewhere (tables 8x6, all p = 0.1: 2.9 -> 32 ms with it)
+PRESOLVE_MIN_VARS = 100
 
 
-def cpsat_backend(enc: Encoding):
+def cpsat_backend(enc: Encoding, *, presolve: bool | None = None):
     """The cpsat backend for an encoding: cardinality groups as native AtMostOne / ExactlyOne
-    (no auxiliaries), the rest as clauses; presolve only on large models."""
+    (no auxiliaries), the rest as clauses; presolve only on large models unless `presolve`."""
     hard: list[list[int]] = []
     eo: list[list[int]] = []
     amo: list[list[int]] = []
@@ -46,7 +52,31 @@ def cpsat_backend(enc: Encoding):
                 n_vars = max(n_vars, max(abs(v) for v in cl))
     big = n_vars >= PRESOLVE_MIN_VARS
     cyclic = any(c.kind == "acyclic" for c in enc.constraints)
-    return make_backend("cpsat", hard, enc.n_vars, exactly_one=eo, at_most_one=amo, presolve=big, core=big and cyclic)
+    pre = big if presolve is None else presolve
+    return make_backend("cpsat", hard, enc.n_vars, exactly_one=eo, at_most_one=amo, presolve=pre, core=big and cyclic)
+
+
+def ranked_backend(base: Encoding, acyclic: Sequence[Constraint], index: Mapping[str, int]) -> tuple[Any, bool]:
+    """`(backend, strong)`: the cpsat backend of `base` (an encoding without the `acyclic`
+    constraints) with one level integer per node of each relation, exact acyclicity, plus the
+    forest cuts of each functional relation (`fss_sat.constraints.forest`); presolve on. `strong`
+    says every relation got cuts. Measured, every p = 0 / 0.1: blocksworld 12 71 / 74 ms (the
+    closure with core search: 0.7-1.2 s), 20 0.3 s, 30 0.9 / 1.4 s (the closure: 10 s timeouts);
+    levels without cuts time out at 10 s already on blocksworld 8."""
+    backend = cpsat_backend(base, presolve=True)
+    strong = True
+    for c in acyclic:
+        pos = {u: k for k, u in enumerate(c.nodes)}
+        edges = []
+        for a in c.atoms:
+            u, v = edge_of(a)
+            edges.append((index[a] + 1, pos[u], pos[v]))
+        backend.add_acyclic(edges, len(c.nodes))
+        cuts = forest_cuts(c, base.constraints)
+        strong = strong and bool(cuts)
+        for atoms, bound in cuts:
+            backend.add_at_most([index[a] + 1 for a in atoms], bound)
+    return backend, strong
 
 
 

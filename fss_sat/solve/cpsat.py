@@ -73,6 +73,18 @@ class CpSatBackend:
             c.linear.coeffs.extend([1, -1])
             c.linear.domain.extend([1, n_nodes])
 
+    def add_at_most(self, variables: Sequence[int], bound: int) -> None:
+        """At most `bound` of the (positive, DIMACS-numbered) `variables` are true: a native
+        linear constraint, which CP-SAT's LP relaxation sees (`fss_sat.constraints.forest`)."""
+        if self._spent:
+            raise SolverError("a one-shot cpsat backend was already solved with non-unit soft clauses")
+        if any(int(v) <= 0 for v in variables):
+            raise SolverError("add_at_most takes positive variables only")
+        c = self.proto.constraints.add()
+        c.linear.vars.extend([int(v) - 1 for v in variables])
+        c.linear.coeffs.extend([1] * len(variables))
+        c.linear.domain.extend([0, int(bound)])
+
     def add_hard(self, clause: Sequence[int]) -> None:
         if self._spent:
             raise SolverError("a one-shot cpsat backend was already solved with non-unit soft clauses")
