@@ -10,6 +10,9 @@ The batch is 10,000 frames, fewer where one pass over a large circuit would take
 (the `frames` column says how many). Compile budgets are raised so that every size compiles;
 with the default `CompileConfig` (2M nodes) blocksworld 11 and up fall back to MaxSAT.
 
+Batched throughput is the median of 3 calls; the compiled passes run on the default thread
+count (`CompiledCircuit.threads`: the CPU count, at most 4; 2 on this machine), greedy on one.
+
 Run: python benchmarks/bench_compiled.py [--batch 10000] [--per-frame 200] [--quick]
 """
 
@@ -52,10 +55,14 @@ def per_frame_ms(fn, P: np.ndarray) -> np.ndarray:
     return ms
 
 
-def batched_fps(fn, P: np.ndarray) -> float:
-    t0 = time.perf_counter()
-    fn(P)
-    return len(P) / (time.perf_counter() - t0)
+def batched_fps(fn, P: np.ndarray, repeats: int = 3) -> float:
+    """Frames per second of one call over the whole batch, median of `repeats` calls."""
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn(P)
+        times.append(time.perf_counter() - t0)
+    return len(P) / float(np.median(times))
 
 
 def main() -> None:

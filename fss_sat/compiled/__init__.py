@@ -7,8 +7,9 @@ One idea per module:
 - `frontier`: the CNF frontier state machine that `compile_encoding` drives;
 - `compile`: `CompileConfig` and the two routes, `compile_states` (from the reachable-state bit
   matrix) and `compile_encoding` (from an `Encoding`'s CNF), behind `compile_circuit`;
-- `passes`: `CompiledCircuit` (MAP, marginals, samples, `log Z`, the model count, in numpy),
-  `count_models` and `model_outside`;
+- `passes`: `CompiledCircuit` (MAP, marginals, samples, `log Z`, the model count, in numpy);
+- `linear`: the linear-space marginal pass for frames of bounded weights;
+- `counting`: `count_models` and `model_outside`;
 - `torch_passes`: `TorchCircuit`, the same passes in torch (CPU or CUDA, differentiable).
 
 Every public name is importable from `fss_sat.compiled`. `TorchCircuit` loads on first access
@@ -23,7 +24,8 @@ from typing import TYPE_CHECKING, Any
 from fss_sat.compiled.circuit import Circuit, Progress
 from fss_sat.compiled.compile import ORDERS, ROUTES, CompileConfig, compile_circuit, compile_encoding, compile_states
 from fss_sat.compiled.order import auto_order, check_order
-from fss_sat.compiled.passes import CompiledCircuit, count_models, model_outside
+from fss_sat.compiled.counting import count_models, model_outside
+from fss_sat.compiled.passes import CompiledCircuit
 
 if TYPE_CHECKING:
     from fss_sat.compiled.torch_passes import TorchCircuit

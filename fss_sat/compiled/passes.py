@@ -1,22 +1,27 @@
-"""Exact passes over a compiled `Circuit` (numpy, float64, batched over frames).
+"""Exact passes over a compiled `Circuit` (numpy, batched over frames, on threads).
 
 Scores are `s(x) = sum_i x_i w_i` with `w = log_odds(P, t)`; `log Z = log sum_valid exp s(x)`.
-Every pass is in log space: max-product for MAP, log-sum-exp (`max + log1p(exp(-|a - b|))`)
-for `log Z`. The marginals come from the derivative pass of `log Z`: the flow into each child
-is the parent's flow times `exp(child value + w - parent value)`, a probability in [0, 1], so
-nothing overflows and what underflows is below 1e-308 of probability; marginals are exact to
-rounding. Samples are drawn top-down from the same upward values. `count_models` (and
-`CompiledCircuit.model_count`) is an exact Python int; `model_outside` finds an assignment one
-circuit accepts and another rejects.
+MAP is max-plus in int32 on rounded weights (float64 where int32 cannot hold the scores). `log Z`
+is log-sum-exp (`max + log1p(exp(-|a - b|))`). The marginals come from the derivative pass of
+`log Z`: the flow into each child is the parent's flow times `exp(child value + w - parent
+value)`, a probability in [0, 1], so nothing overflows and what underflows is below 1e-308 of
+probability; marginals are exact to rounding. Frames of bounded weights take the same pass in
+linear space (`fss_sat.compiled.linear`), without an `exp` per node. Samples are drawn
+top-down from the log-space upward values. Counting lives in `fss_sat.compiled.counting`.
 """
 
 from __future__ import annotations
 
+import os
+import threading
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
 
 from fss_sat.compiled.circuit import Circuit, Progress, _levels
+from fss_sat.compiled.linear import linear_rows, marginals_linear
 from fss_sat.errors import InputError
 from fss_sat.features import rng_of
 
@@ -40,17 +45,35 @@ def _lse_into(a: np.ndarray, b: np.ndarray) -> None:
     np.add(m, b, out=a)
 
 
+#: thread cap for the passes (numpy gathers are memory-bound past a few cores)
+MAX_THREADS = 4
+#: int32 MAP: the largest |score| allowed (headroom below 2**31 for the rounding of each weight)
+INT32_BUDGET = 2**31 - 2**24
+MAP_MIN_SCALE = 1e6  # weight units per nat below which MAP runs in float64
+MAP_MAX_SCALE = 1e9
+#: one frame on a circuit of at most this many nodes takes the scalar pass (tables 8x6, 450
+#: nodes: 0.1 ms against 1.1 ms for the per-level numpy pass)
+SCALAR_MAX_NODES = 2_000
+
+
 class CompiledCircuit:
     """Exact passes over a compiled `Circuit`, vectorised over frames (numpy, float64).
 
     Every pass takes `W`, the `N x F` matrix of log-odds weights (`log_odds(P, threshold)`);
     a state's score is `x . w`. Frames go in chunks sized so that one level's values take about
     `level_bytes` (cache-sized: measured best on this machine) and all stored values at most
-    `max_bytes`; `chunk` fixes the chunk size instead.
+    `max_bytes`; `chunk` fixes the chunk size instead. Chunks run on `threads` threads (numpy
+    releases the GIL; default: the CPU count, at most `MAX_THREADS`); each writes only its own
+    rows, so results do not depend on the thread count.
+
+    MAP runs in int32 (weights rounded to `round(w * s)`, `s` as large as int32 allows and at
+    least `MAP_MIN_SCALE` per nat, else float64): half the memory traffic, and the state is
+    within `F / s` nats of the optimum, the same bound as MaxSAT's at its default scale.
     """
 
     def __init__(
-        self, circuit: Circuit, *, level_bytes: int = 1 << 20, max_bytes: int = 256 << 20, chunk: int | None = None
+        self, circuit: Circuit, *, level_bytes: int = 4 << 20, max_bytes: int = 256 << 20, chunk: int | None = None,
+        threads: int | None = None,
     ) -> None:
         self.circuit = circuit
         self.n_features = circuit.n_features
@@ -60,8 +83,10 @@ class CompiledCircuit:
         self._max_width = circuit.max_width
         self._levels = _levels(circuit)
         self._scatter: list[Any] | None = None
-        self._buf: np.ndarray | None = None
+        self._local = threading.local()  # per-thread value buffers
+        self._scalar: tuple[list[int], list[int], list[int]] | None = None
         self._count: int | None = None
+        self.threads = max(1, int(threads)) if threads is not None else min(MAX_THREADS, os.cpu_count() or 1)
 
     # -- sizes -------------------------------------------------------------------
     @property
@@ -82,33 +107,35 @@ class CompiledCircuit:
             raise InputError("weights must be finite (clip probabilities before taking log-odds)")
         return arr
 
-    def _chunks(self, N: int, per_node: int) -> list[slice]:
+    def _chunks(self, N: int, per_node: int, itemsize: int = 8) -> list[slice]:
         """Frame slices; `per_node`: bytes kept per node and frame for the whole pass."""
         if self.chunk:
             size = self.chunk
         else:
-            size = min(8192, max(16, self.level_bytes // (8 * self._max_width)))
+            size = min(8192, max(16, self.level_bytes // (itemsize * self._max_width)))
             size = min(size, max(1, self.max_bytes // max(1, self.n_nodes * per_node)))
         size = max(1, min(N, size))
         return [slice(lo, min(N, lo + size)) for lo in range(0, N, size)]
 
     # -- upward pass --------------------------------------------------------------
     def _up(self, Wt: np.ndarray, op: Any, choices: bool = False, keep: bool = True) -> tuple[list[np.ndarray], list[np.ndarray]]:
-        """Node values per level (frames last), bottom-up, `op` the max or log-sum-exp of the two
-        children; with `choices`, the hi-better bits. Without `keep` only the root is kept."""
+        """Node values per level (frames last, `Wt`'s dtype), bottom-up, `op` the max or
+        log-sum-exp of the two children; with `choices`, the hi-better bits. Without `keep`
+        only the root is kept."""
         n = Wt.shape[1]
-        Vn = np.zeros((1, n))
+        Vn = np.zeros((1, n), dtype=Wt.dtype)
         vals: list[np.ndarray] = [None] * self.n_features  # type: ignore[list-item]
         picks: list[np.ndarray] = [None] * self.n_features  # type: ignore[list-item]
-        buf = self._buffer(n) if keep else None
+        # reused buffers (fresh pages per level cost more than the pass): values, then one
+        # level of scratch; the hi-better bits of every level
+        buf = self._buffer(n, extra=self._max_width).view(Wt.dtype)
+        scratch = buf[self.n_nodes * n : (self.n_nodes + self._max_width) * n]
+        bits = self._bits(n) if choices else None
         ptr = self.circuit.level_ptr
         for i in range(self.n_features - 1, -1, -1):
             L = self._levels[i]
             w = Wt[L.feature]
-            if buf is not None:  # one reused buffer: fresh pages per chunk cost more than the pass
-                V = buf[int(ptr[i]) * n : int(ptr[i + 1]) * n].reshape(L.width, n)
-            else:
-                V = np.empty((L.width, n))
+            V = buf[int(ptr[i]) * n : int(ptr[i + 1]) * n].reshape(L.width, n)
             a, b = L.n_lo, L.n_lo + L.n_hi
             if a:
                 np.take(Vn, L.lo_only, axis=0, out=V[:a], mode="wrap")  # "wrap": unbuffered
@@ -118,10 +145,12 @@ class CompiledCircuit:
             if b < L.width:
                 lo_v = V[b:]
                 np.take(Vn, L.b_lo, axis=0, out=lo_v, mode="wrap")
-                hi_v = np.take(Vn, L.b_hi, axis=0, mode="wrap")
+                hi_v = scratch[: (L.width - b) * n].reshape(L.width - b, n)
+                np.take(Vn, L.b_hi, axis=0, out=hi_v, mode="wrap")
                 hi_v += w
-                if choices:
-                    picks[i] = hi_v > lo_v
+                if bits is not None:
+                    picks[i] = bits[(int(ptr[i]) + b) * n : int(ptr[i + 1]) * n].reshape(L.width - b, n)
+                    np.greater(hi_v, lo_v, out=picks[i])
                 op(lo_v, hi_v)
             if keep or i == 0:
                 vals[i] = V
@@ -130,20 +159,42 @@ class CompiledCircuit:
             vals = [Vn]
         return vals, picks
 
-    def _buffer(self, n: int) -> np.ndarray:
-        """A flat float64 buffer for `n` frames of every node's value, kept between calls."""
-        need = self.n_nodes * n
-        if self._buf is None or self._buf.shape[0] < need:
-            self._buf = np.empty(need)
-        return self._buf
+    def _buffer(self, n: int, extra: int = 0) -> np.ndarray:
+        """A flat float64 buffer for `n` frames of every node's value (and `extra` more rows),
+        kept between calls."""
+        need = (self.n_nodes + extra) * n
+        buf = getattr(self._local, "buf", None)
+        if buf is None or buf.shape[0] < need:
+            buf = self._local.buf = np.empty(need)
+        return buf
+
+    def _bits(self, n: int) -> np.ndarray:
+        """A flat bool buffer for `n` frames of every node (MAP's choices), kept between calls."""
+        bits = getattr(self._local, "bits", None)
+        if bits is None or bits.shape[0] < self.n_nodes * n:
+            bits = self._local.bits = np.empty(self.n_nodes * n, dtype=bool)
+        return bits
+
+    def _run(self, fn: Callable[[slice], None], slices: list[slice]) -> None:
+        """`fn(slice)` for every slice, on `threads` threads when there is more than one."""
+        if self.threads == 1 or len(slices) < 2:
+            for sl in slices:
+                fn(sl)
+            return
+        with ThreadPoolExecutor(max_workers=min(self.threads, len(slices))) as pool:
+            for f in [pool.submit(fn, sl) for sl in slices]:
+                f.result()
 
     def log_partition(self, W: Any) -> np.ndarray:
         """`log sum_{valid x} exp(x . w)` per frame."""
         arr = self._W(W)
         out = np.empty(arr.shape[0])
-        for sl in self._chunks(arr.shape[0], 1):
+
+        def chunk(sl: slice) -> None:
             vals, _ = self._up(np.ascontiguousarray(arr[sl].T), _lse_into, keep=False)
             out[sl] = vals[0][0]
+
+        self._run(chunk, self._chunks(arr.shape[0], 1))
         return out
 
     def map(self, W: Any) -> np.ndarray:
@@ -151,33 +202,68 @@ class CompiledCircuit:
         return self.map_with_score(W)[0]
 
     def map_with_score(self, W: Any) -> tuple[np.ndarray, np.ndarray]:
-        """MAP states and their scores `x . w`."""
+        """MAP states and their scores `x . w` (float64). Each frame's weights are rounded at
+        its own scale, so a frame's answer does not depend on the rest of the batch."""
         arr = self._W(W)
         N = arr.shape[0]
         X = np.zeros((N, self.n_features), dtype=bool)
-        best = np.empty(N)
-        for sl in self._chunks(N, 2):
-            Wt = np.ascontiguousarray(arr[sl].T)
-            vals, picks = self._up(Wt, _max_into, choices=True, keep=False)
-            best[sl] = vals[0][0]
-            n = Wt.shape[1]
-            fr = np.arange(n)
-            cur = np.zeros(n, dtype=np.int64)
-            Xs = np.empty((self.n_features, n), dtype=bool)
-            for i, L in enumerate(self._levels):
-                b = L.n_lo + L.n_hi
-                if b == L.width:  # no choice on this level
-                    bit = cur >= L.n_lo
-                elif b == 0:
-                    bit = picks[i][cur, fr]
-                else:
-                    both = cur >= b
-                    bit = (cur >= L.n_lo) & ~both
-                    bit[both] = picks[i][cur[both] - b, fr[both]]
-                Xs[i] = bit
-                cur = np.where(bit, L.hi_loc[cur], L.lo_loc[cur])
-            X[sl][:, self.circuit.order] = Xs.T
-        return X, best
+        total = np.abs(arr).sum(axis=1)
+        scale = INT32_BUDGET / np.maximum(total, INT32_BUDGET / MAP_MAX_SCALE)  # at most MAP_MAX_SCALE
+        exact_int = scale >= MAP_MIN_SCALE  # int32: exact sums of rounded weights, half the traffic
+        Wi = np.rint(arr * np.where(exact_int, scale, 0.0)[:, None]).astype(np.int32)
+        if N == 1 and self.n_nodes <= SCALAR_MAX_NODES:  # one small frame: no per-level numpy calls
+            X[0, self.circuit.order] = self._map_scalar(Wi[0].tolist() if exact_int[0] else arr[0].tolist())
+            return X, (arr * X).sum(axis=1)
+        for rows, Wr, itemsize in ((np.flatnonzero(exact_int), Wi, 4), (np.flatnonzero(~exact_int), arr, 8)):
+
+            def chunk(sl: slice, rows: np.ndarray = rows, Wr: np.ndarray = Wr) -> None:
+                Wt = np.ascontiguousarray(Wr[rows[sl]].T)
+                _, picks = self._up(Wt, _max_into, choices=True, keep=False)
+                n = Wt.shape[1]
+                fr = np.arange(n)
+                cur = np.zeros(n, dtype=np.int64)
+                Xs = np.empty((self.n_features, n), dtype=bool)
+                for i, L in enumerate(self._levels):
+                    b = L.n_lo + L.n_hi
+                    if b == L.width:  # no choice on this level
+                        bit = cur >= L.n_lo
+                    elif b == 0:
+                        bit = picks[i][cur, fr]
+                    else:
+                        both = cur >= b
+                        bit = (cur >= L.n_lo) & ~both
+                        bit[both] = picks[i][cur[both] - b, fr[both]]
+                    Xs[i] = bit
+                    cur = np.where(bit, L.hi_loc[cur], L.lo_loc[cur])
+                X[rows[sl][:, None], self.circuit.order] = Xs.T
+
+            self._run(chunk, self._chunks(rows.size, 2, itemsize))
+        return X, (arr * X).sum(axis=1)
+
+    def _map_scalar(self, w: list) -> list[bool]:
+        """One frame's MAP bits in level order, by a Python loop over the nodes: the same
+        max-plus on the same numbers (ints or floats) as the batched pass, so the same answer."""
+        if self._scalar is None:
+            c = self.circuit
+            self._scalar = (c.var.tolist(), c.lo.tolist(), c.hi.tolist())
+        var, lo, hi = self._scalar
+        V = [0] * len(var)
+        for k in range(len(var) - 2, -1, -1):  # children have larger ids; the last node is TRUE
+            l, h = lo[k], hi[k]
+            if h < 0:
+                V[k] = V[l]
+            elif l < 0:
+                V[k] = V[h] + w[var[k]]
+            else:
+                a, b = V[l], V[h] + w[var[k]]
+                V[k] = b if b > a else a
+        bits, k = [], 0
+        for _ in range(self.n_features):
+            l, h = lo[k], hi[k]
+            up = l < 0 or (h >= 0 and V[h] + w[var[k]] > V[l])
+            bits.append(up)
+            k = h if up else l
+        return bits
 
     def _scatters(self) -> list[Any]:
         """Per level, a sparse matrix summing the flows [lo-only, lo of both, hi-only, hi of both] into children."""
@@ -233,9 +319,20 @@ class CompiledCircuit:
         N = arr.shape[0]
         out = np.empty((N, self.n_features))
         order = self.circuit.order
-        for sl in self._chunks(N, 8):
-            M = self._marginals_chunk(np.ascontiguousarray(arr[sl].T))
-            out[sl][:, order] = M.T
+        fast = linear_rows(arr)  # bounded weights: the linear-space pass (`fss_sat.compiled.linear`)
+        mats = self._scatters()
+        for rows, linear in ((np.flatnonzero(fast), True), (np.flatnonzero(~fast), False)):
+
+            def chunk(sl: slice, rows: np.ndarray = rows, linear: bool = linear) -> None:
+                Wt = np.ascontiguousarray(arr[rows[sl]].T)
+                if linear:
+                    buf = self._buffer(Wt.shape[1], extra=4 * self._max_width)
+                    M = marginals_linear(self._levels, mats, Wt, self.circuit.level_ptr, buf)
+                else:
+                    M = self._marginals_chunk(Wt)
+                out[np.ix_(rows[sl], order)] = M.T
+
+            self._run(chunk, self._chunks(rows.size, 8))
         return np.clip(out, 0.0, 1.0)
 
     def sample(self, W: Any, n: int = 1, random_state: Any = None) -> np.ndarray:
@@ -276,83 +373,7 @@ class CompiledCircuit:
         `progress(done, total)` counts levels (the first call only; the count is cached).
         """
         if self._count is None:
+            from fss_sat.compiled.counting import count_models
+
             self._count = count_models(self.circuit, progress=progress)
         return self._count
-
-
-# --------------------------------------------------------------------------- counting, difference
-def count_models(circuit: Circuit, *, progress: Progress | None = None) -> int:
-    """Exact number of feature assignments the circuit accepts, as a Python int.
-
-    One bottom-up pass: a node's count is the sum of its children's. Below level i at most
-    `2 ** (F - i)` paths remain, so int64 is exact while F <= 62; past that the counts are
-    Python ints (arbitrary precision, never a float or a wrapped int64).
-    """
-    c = circuit
-    F = c.n_features
-    cnt = np.zeros(c.n_nodes + 1, dtype=np.int64 if F <= 62 else object)  # index -1: FALSE
-    cnt[c.n_nodes - 1] = 1
-    for k, i in enumerate(range(F - 1, -1, -1)):
-        s, e = int(c.level_ptr[i]), int(c.level_ptr[i + 1])
-        cnt[s:e] = cnt[c.lo[s:e]] + cnt[c.hi[s:e]]
-        if progress is not None:
-            progress(k + 1, F)
-    return int(cnt[0])
-
-
-def model_outside(a: Circuit, b: Circuit) -> np.ndarray | None:
-    """A feature assignment that `a` accepts and `b` rejects (bool row), or None if none.
-
-    Both circuits must test the features in the same order (`compile_states(bits,
-    order=a.order)` gives such a `b`). Breadth-first over the product of the two diagrams,
-    level by level with numpy: pairs `(node of a, node of b or FALSE)`, deduplicated per level.
-    The first pair whose `b` side is FALSE while `a` still has a path ends the search; the
-    assignment follows that prefix (false before true) and then `a`'s lo-first path to TRUE.
-    """
-    F = a.n_features
-    if b.n_features != F or not np.array_equal(a.order, b.order):
-        raise InputError("model_outside needs two circuits over the same variable order")
-    pa = np.zeros(1, dtype=np.int64)  # level 0: the two roots
-    pb = np.zeros(1, dtype=np.int64)
-    parents: list[np.ndarray] = []  # per level: index of each pair's parent pair
-    bits: list[np.ndarray] = []  # per level: the value taken on the way into the pair
-    nb = b.n_nodes + 1
-    for i in range(F):
-        cand_a, cand_b, cand_p, cand_v = [], [], [], []
-        for v, (ca_all, cb_all) in enumerate(((a.lo, b.lo), (a.hi, b.hi))):
-            ca = ca_all[pa].astype(np.int64)
-            cb = np.where(pb >= 0, cb_all[np.maximum(pb, 0)], -1).astype(np.int64)
-            ok = ca >= 0
-            cand_a.append(ca[ok])
-            cand_b.append(cb[ok])
-            cand_p.append(np.flatnonzero(ok))
-            cand_v.append(np.full(int(ok.sum()), v, dtype=np.int8))
-        ca, cb = np.concatenate(cand_a), np.concatenate(cand_b)
-        par, val = np.concatenate(cand_p), np.concatenate(cand_v)
-        out = np.flatnonzero(cb < 0)
-        if out.size:
-            k = int(out[0])
-            level_bits = [int(val[k])]
-            j = int(par[k])
-            for lvl in range(i - 1, -1, -1):  # walk the prefix back to the root
-                level_bits.append(int(bits[lvl][j]))
-                j = int(parents[lvl][j])
-            level_bits.reverse()
-            node = int(ca[k])
-            for _ in range(i + 1, F):  # complete along a's lo-first path to TRUE
-                lo = int(a.lo[node])
-                if lo >= 0:
-                    level_bits.append(0)
-                    node = lo
-                else:
-                    level_bits.append(1)
-                    node = int(a.hi[node])
-            x = np.zeros(F, dtype=bool)
-            x[a.order] = np.asarray(level_bits, dtype=bool)
-            return x
-        _, first = np.unique(ca * nb + (cb + 1), return_index=True)
-        first.sort()  # keep the discovery order: lo children before hi children
-        pa, pb = ca[first], cb[first]
-        parents.append(par[first])
-        bits.append(val[first])
-    return None

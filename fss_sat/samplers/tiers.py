@@ -34,8 +34,15 @@ PORTFOLIO_MAX_NODES = 200_000
 #: 0.7 s median), and stays off elsewhere (tables 8x6, all p = 0.1: 2.9 -> 32 ms with it)
 PRESOLVE_MIN_VARS = 100
 
+#: SatParameters for every portfolio cpsat backend. Probing in presolve costs more than it finds
+#: on these models (blocksworld 12 / 20 / 30, lazy bans, median ms at noisy sigma 4 and uniform:
+#: 6.9 / 8.2 -> 5.3 / 5.6, 25.3 / 81.0 -> 12.7 / 39.7, 27.4 / 65.5 -> 26.1 / 47.4; the levels
+#: model, every p = 0: 40.6 -> 29.4 ms on blocksworld 12, unchanged on 30). A second
+#: linearization level was measured too: neutral on lazy bans, 2-5x slower on the levels model.
+CPSAT_PARAMS = {"cp_model_probing_level": 0}
 
-def cpsat_backend(enc: Encoding, *, presolve: bool | None = None):
+
+def cpsat_backend(enc: Encoding, *, presolve: bool | None = None, params: dict[str, Any] | None = None):
     """The cpsat backend for an encoding: cardinality groups as native AtMostOne / ExactlyOne
     (no auxiliaries), the rest as clauses; presolve only on large models unless `presolve`."""
     hard: list[list[int]] = []
@@ -53,7 +60,10 @@ def cpsat_backend(enc: Encoding, *, presolve: bool | None = None):
     big = n_vars >= PRESOLVE_MIN_VARS
     cyclic = any(c.kind == "acyclic" for c in enc.constraints)
     pre = big if presolve is None else presolve
-    return make_backend("cpsat", hard, enc.n_vars, exactly_one=eo, at_most_one=amo, presolve=pre, core=big and cyclic)
+    return make_backend(
+        "cpsat", hard, enc.n_vars, exactly_one=eo, at_most_one=amo, presolve=pre, core=big and cyclic,
+        params=CPSAT_PARAMS if params is None else params,
+    )
 
 
 def ranked_backend(base: Encoding, acyclic: Sequence[Constraint], index: Mapping[str, int]) -> tuple[Any, bool]:

@@ -27,7 +27,8 @@ class CpSatBackend:
     """Hard clauses as `bool_or`; `exactly_one` / `at_most_one` groups as native constraints.
     `presolve`: None keeps CP-SAT's default; False also turns symmetry detection off.
     `one_shot`: the model is solved once, so relaxation literals may go into it directly.
-    `core`: CP-SAT's core-based objective search (lower bounds from unsatisfiable cores)."""
+    `core`: CP-SAT's core-based objective search (lower bounds from unsatisfiable cores).
+    `params`: further `SatParameters` fields by name (e.g. `cp_model_probing_level`)."""
 
     def __init__(
         self,
@@ -39,9 +40,11 @@ class CpSatBackend:
         presolve: bool | None = None,
         one_shot: bool = False,
         core: bool = False,
+        params: dict[str, Any] | None = None,
     ) -> None:
         self.n_vars = int(n_vars)
         self.core = core
+        self.params = dict(params or {})
         self.one_shot = one_shot
         self._spent = False
         self.presolve = presolve
@@ -141,6 +144,8 @@ class CpSatBackend:
             p.cp_model_presolve = self.presolve
             if not self.presolve:
                 p.symmetry_level = 0
+        for name, value in self.params.items():
+            setattr(p, name, value)
         if timeout is not None:
             p.max_time_in_seconds = float(timeout)
         status = solver.Solve(model)
