@@ -13,6 +13,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from pysat.formula import CNF, WCNF
 
 from fss_sat.constraints.base import Constraint, ConstraintConfig
@@ -67,30 +68,36 @@ def clauses_for(c: Constraint, pool: VarPool, config: ConstraintConfig) -> list[
             return groups
         if config.cycle_encoding != "closure":
             raise InputError(f"unknown cycle encoding '{config.cycle_encoding}': use closure or explicit")
-        nodes = c.nodes
-        t = {
-            (u, v): pool.aux(("closure", pred, u, v), f"closure({pred}):{u}>{v}")
-            for u in nodes
-            for v in nodes
-            if u != v
-        }
-        cls: list[list[int]] = []
-        for u, v in t:  # edge implies reachability
-            e = _edge(pred, u, v)
-            if e in present:
-                cls.append([-pool.feature(e), t[u, v]])
-        for u, w in t:  # e(u,w) and t(w,v) imply t(u,v)
-            e = _edge(pred, u, w)
-            if e not in present:
-                continue
-            for v in nodes:
-                if v != u and v != w:
-                    cls.append([-pool.feature(e), -t[w, v], t[u, v]])
-        for i, u in enumerate(nodes):  # no node reaches itself through another
-            for v in nodes[i + 1 :]:
-                cls.append([-t[u, v], -t[v, u]])
-        return [(cls, f"transitive closure over {len(nodes)} nodes")]
+        return [(closure_clauses(pred, c.nodes, present, pool), f"transitive closure over {len(c.nodes)} nodes")]
     raise InputError(f"cannot encode constraint kind '{k}'")  # pragma: no cover
+
+
+def closure_clauses(pred: str, nodes: Sequence[str], present: set[str], pool: VarPool) -> list[tuple[int, ...]]:
+    """The transitive-closure encoding of "no cycle among the `present` edges of `pred`",
+    built as numpy arrays (O(n^3) clauses, no Python loop per clause). One auxiliary `t(u,v)`
+    per ordered pair, "u reaches v", allocated u-major. Clauses, in this order: an edge implies
+    reachability; edge `u -> w` and `t(w,v)` imply `t(u,v)` (for every `v` other than `u`, `w`);
+    no two nodes reach each other."""
+    n = len(nodes)
+    if n < 2:
+        return []
+    T = np.zeros((n, n), dtype=np.int64)
+    E = np.zeros((n, n), dtype=np.int64)  # feature variable of each possible edge, 0 if none
+    for i, u in enumerate(nodes):
+        for j, v in enumerate(nodes):
+            if i != j:
+                T[i, j] = pool.aux(("closure", pred, u, v), f"closure({pred}):{u}>{v}")
+                e = _edge(pred, u, v)
+                if e in present:
+                    E[i, j] = pool.feature(e)
+    off = ~np.eye(n, dtype=bool)
+    U, V = np.nonzero(off & (E > 0))  # u-major, as the pairs are allocated
+    first = np.stack([-E[U, V], T[U, V]], axis=1)
+    Uw, Ww, Vv = np.nonzero((off & (E > 0))[:, :, None] & off[:, None, :] & off[None, :, :])  # v != u, w; w != u
+    second = np.stack([-E[Uw, Ww], -T[Ww, Vv], T[Uw, Vv]], axis=1)
+    I, J = np.nonzero(np.triu(off))
+    third = np.stack([-T[I, J], -T[J, I]], axis=1)
+    return [tuple(r) for r in (*first.tolist(), *second.tolist(), *third.tolist())]
 
 
 @dataclass(frozen=True, eq=False)
@@ -185,6 +192,9 @@ def encode(task: Task, constraints: Sequence[Constraint], config: ConstraintConf
     for ci, c in enumerate(constraints):
         for cls, detail in clauses_for(c, pool, cfg):
             start = len(clauses)
+            if c.kind == "acyclic" and cfg.cycle_encoding == "closure":  # fresh auxiliaries: no duplicates
+                clauses.extend(tuple(cl) for cl in cls)
+                cls = ()
             for cl in cls:
                 key = tuple(cl)
                 if len(key) <= 3:  # drop exact duplicates of short clauses (mutex pairs, units)
