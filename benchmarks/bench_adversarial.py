@@ -60,6 +60,7 @@ def main() -> None:
     modes = [m.split(":") for m in args.modes.split(",") if m]
     print("| problem | F | family | greedy ms (median) | sampler | median / p99 / max ms | timeouts | max gap bound (nats) |")
     print("|---|---:|---|---:|---|---|---:|---:|")
+    summary: list[str] = []
     for domain, size, other_size in QUICK if args.quick else SETUPS:
         label = f"{domain}-{'x'.join(map(str, size))}"
         if args.only and label not in args.only.split(","):
@@ -68,14 +69,37 @@ def main() -> None:
         greedy = GreedyCoocSampler(t).fit(random_walk(t, 2000, random_state=1).states)  # its co-occurrence reference
         samplers = [("default", MaxSatSampler(t, timeout=args.timeout).fit())]
         samplers += [(f"{b}, {c}", MaxSatSampler(t, backend=b, cycles=c, timeout=args.timeout).fit()) for b, c in modes]
+        per_family: dict[str, tuple[np.ndarray, int]] = {}
+        greedy_worst = 0.0
         for family in FAMILIES:
             P = family_frames(t, family, frames, seed=0, other=o)
             g, _, _ = per_frame_ms(greedy, P)
+            greedy_worst = max(greedy_worst, float(np.median(g)))
             for name, s in samplers:
                 ms, timeouts, gap = per_frame_ms(s, P)
+                if name == "default":
+                    per_family[family] = (ms, timeouts)
                 print(f"| {label} | {t.n_features} | {family} | {np.median(g):.3f} | {name} "
                       f"| {np.median(ms):.1f} / {np.percentile(ms, 99):.1f} / {ms.max():.1f} | {timeouts} | {gap:.3g} |",
                       flush=True)
+        summary.append(summary_row(label, t.n_features, greedy_worst, per_family))
+    print()
+    print("| problem | F | greedy ms (median, worst family) | default median ms: all frames / best family / worst family "
+          "| worst p99 ms | max ms | timeouts | families that time out |")
+    print("|---|---:|---:|---|---:|---:|---:|---|")
+    for row in summary:
+        print(row)
+
+
+def summary_row(label: str, n_features: int, greedy_worst: float, per_family: dict[str, tuple[np.ndarray, int]]) -> str:
+    """One markdown row over the default sampler's families (frames pooled for the overall median)."""
+    every = np.concatenate([ms for ms, _ in per_family.values()])
+    medians = [float(np.median(ms)) for ms, _ in per_family.values()]
+    p99 = max(float(np.percentile(ms, 99)) for ms, _ in per_family.values())
+    timeouts = sum(n for _, n in per_family.values())
+    stalled = ", ".join(f for f, (_, n) in per_family.items() if n) or "–"
+    return (f"| {label} | {n_features} | {greedy_worst:.2f} | {np.median(every):.1f} / {min(medians):.1f} / {max(medians):.1f} "
+            f"| {p99:.1f} | {every.max():.1f} | {timeouts} of {every.size} | {stalled} |")
 
 
 if __name__ == "__main__":
