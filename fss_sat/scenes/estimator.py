@@ -1,0 +1,159 @@
+"""A zero-shot image estimator: per-atom probabilities from pixels, with no labels.
+
+Like a VLM told the object names, `ImageEstimator` is told only each object's colour (the
+`SceneLayout`) and what each predicate's role means geometrically. Per image:
+1. the gain is estimated from the floor (the pixels whose chromaticity is the background's),
+   and divided out;
+2. every object (and the gripper, and blocksworld's table) is segmented by colour distance
+   to its known colour, keeping the largest 4-connected component (`scipy.ndimage.label`);
+3. every atom gets a soft margin from geometry, mapped through a sigmoid:
+   - standing on a support (`place`, `stack`, `base`): the horizontal overlap with the
+     support, and the gap between the item's bottom row and the support's top row;
+   - `held`: the overlap with the gripper and the gap to the gripper's body;
+   - `empty`: minus the strongest `held` margin; `clear`: minus the strongest margin of a
+     block on it or of the block being held.
+An object too small to see (hidden by the gripper, an occluder, or lost to a colour shift)
+gets margins near 0: the estimator says it does not know. Every error comes from the pixels.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from fss_sat.domain import Task
+from fss_sat.errors import InputError
+from fss_sat.scenes.layout import BACKGROUND, GRIPPER, TABLE, SceneLayout, layout_for
+
+P_MIN = 1e-6
+MIN_PIXELS = 6  # fewer pixels than this: the object is not seen
+Z_MAX = 8.0
+
+
+def _bbox(mask: np.ndarray) -> tuple[int, int, int, int, int] | None:
+    """(y0, y1, x0, x1, pixels) of the largest 4-connected component (inclusive bounds)."""
+    from scipy import ndimage
+
+    lab, n = ndimage.label(mask)
+    if n == 0:
+        return None
+    sizes = np.bincount(lab.ravel())[1:]
+    k = int(np.argmax(sizes)) + 1
+    if sizes[k - 1] < MIN_PIXELS:
+        return None
+    ys, xs = np.nonzero(lab == k)
+    return int(ys.min()), int(ys.max()), int(xs.min()), int(xs.max()), int(sizes[k - 1])
+
+
+def _overlap(a: tuple, b: tuple) -> float:
+    """Fraction of `a`'s columns that `b` spans."""
+    lo, hi = max(a[2], b[2]), min(a[3], b[3])
+    return max(0, hi - lo + 1) / (a[3] - a[2] + 1)
+
+
+def _rest_margin(item: tuple | None, support: tuple | None) -> float:
+    """How clearly `item` stands on `support`: the smaller of a column-overlap margin and a
+    contact margin (0 rows between the item's bottom and the support's top: +3.2; 2 rows: 0)."""
+    if item is None or support is None:
+        return -0.5  # one of them unseen: no evidence
+    gap = support[0] - (item[1] + 1)
+    return min(10.0 * (_overlap(item, support) - 0.5), 1.6 * (2.0 - abs(gap)))
+
+
+def _held_margin(item: tuple | None, gripper: tuple | None) -> float:
+    """How clearly the gripper holds `item`: columns inside the gripper, and the item's top
+    row against the gripper body's bottom row (6 rows below its top)."""
+    if gripper is None:
+        return 0.0
+    if item is None:
+        return 0.0  # unseen: perhaps hidden in the gripper
+    gap = item[0] - (gripper[0] + 6)
+    return min(10.0 * (_overlap(item, gripper) - 0.5), 1.6 * (2.0 - abs(gap)))
+
+
+class ImageEstimator:
+    """`ImageEstimator(task, layout=None, tolerance=48)`: probabilities `N x F` from images.
+
+    `estimate_probabilities(images)` takes one image or a sequence (`H x W x 3` uint8 arrays or
+    PIL images) and returns a row per image in feature order; `estimate_dict(image)` gives
+    one image's probabilities keyed by atom name, as s3e-style estimators do.
+    """
+
+    def __init__(self, task: Task, layout: SceneLayout | None = None, *, tolerance: float = 48.0) -> None:
+        self.task = task
+        self.layout = layout if layout is not None else layout_for(task)
+        if not tolerance > 0:
+            raise InputError(f"colour tolerance must be positive, got {tolerance}")
+        self.tolerance = float(tolerance)
+        self._roles = {p: r for r, p in self.layout.roles}
+        self._atoms = [(self._roles[f.split("(")[0]], f[f.index("(") + 1 : -1].split(",") if "(" in f else []) for f in task.features]
+
+    # ------------------------------------------------------------------ pixels
+    def _normalised(self, image: Any) -> np.ndarray:
+        arr = np.asarray(image)
+        if arr.ndim != 3 or arr.shape[2] != 3:
+            raise InputError(f"an image must be H x W x 3 (RGB), got shape {arr.shape}")
+        img = arr.astype(np.float64)
+        bg = np.asarray(BACKGROUND, dtype=np.float64)
+        s = img.sum(axis=2, keepdims=True)
+        chroma = img / np.maximum(s, 1.0)
+        near = np.abs(chroma - bg / bg.sum()).max(axis=2) < 0.02
+        if near.sum() >= 16:
+            gain = float(np.median((img[near] @ bg) / (bg @ bg)))
+            if gain > 0.2:
+                img = img / gain
+        return img
+
+    def _find(self, img: np.ndarray, colour: tuple[int, int, int]) -> tuple | None:
+        d = np.sqrt(((img - np.asarray(colour, dtype=np.float64)) ** 2).sum(axis=2))
+        return _bbox(d < self.tolerance)
+
+    def margins(self, image: Any) -> np.ndarray:
+        """The log-odds (margins) per feature for one image."""
+        img = self._normalised(image)
+        L = self.layout
+        seen = {name: self._find(img, L.colour(name)) for name in (*L.regions, *L.items)}
+        gripper = self._find(img, GRIPPER)
+        table = self._find(img, TABLE) if L.stacking else None
+        held = {i: _held_margin(seen[i], gripper) for i in L.items}
+        z = np.zeros(self.task.n_features)
+        for k, (role, args) in enumerate(self._atoms):
+            if role == "place":
+                z[k] = _rest_margin(seen[args[0]], seen[args[1]]) - max(0.0, held[args[0]])
+            elif role == "stack":
+                z[k] = _rest_margin(seen[args[0]], seen[args[1]]) - max(0.0, held[args[0]])
+            elif role == "base":
+                z[k] = _rest_margin(seen[args[0]], table) - max(0.0, held[args[0]])
+            elif role == "held":
+                z[k] = held[args[0]]
+            elif role == "empty":
+                z[k] = -max(held.values(), default=-Z_MAX)
+            elif role == "clear":
+                on_top = [_rest_margin(seen[b], seen[args[0]]) for b in L.items if b != args[0]]
+                z[k] = -max([*on_top, held[args[0]]])
+        return np.clip(z, -Z_MAX, Z_MAX)
+
+    # ------------------------------------------------------------------ public
+    def estimate_probabilities(self, images: Any) -> np.ndarray:
+        """Probabilities `N x F` (feature order) for one image or a sequence of images."""
+        batch = [images] if _is_image(images) else list(images)
+        out = np.empty((len(batch), self.task.n_features))
+        for r, image in enumerate(batch):
+            try:
+                out[r] = self.margins(image)
+            except InputError as e:
+                raise InputError(f"image {r + 1}: {e}") from None
+        return np.clip(1.0 / (1.0 + np.exp(-out)), P_MIN, 1.0 - P_MIN)
+
+    def estimate_dict(self, image: Any) -> dict[str, float]:
+        """One image's probabilities keyed by atom name (`"on-table(milk-carton,wood-table)"`)."""
+        row = self.estimate_probabilities(image)[0]
+        return {f: float(p) for f, p in zip(self.task.features, row)}
+
+
+def _is_image(x: Any) -> bool:
+    if isinstance(x, np.ndarray):
+        return x.ndim == 3
+    return hasattr(x, "mode") and hasattr(x, "size") and not isinstance(x, Sequence)
