@@ -36,7 +36,7 @@ def register(sub) -> None:
     p = sub.add_parser("bench", help="compare samplers on synthetic VLM estimates (the seed paper's Figure 3)")
     p.add_argument("--domains", default=None, help="comma list of domains (default tables,realrobot, or only those --problems names)")
     p.add_argument("--problems", default=None, help="comma list: pNN, domain/pNN or domain:N[xM] (generated)")
-    p.add_argument("--estimators", default="vlm,vlm-instruct", help="synthetic estimator presets")
+    p.add_argument("--estimators", default="vlm,vlm-instruct", help="estimator presets: vlm, vlm-instruct (synthetic noise) or vision, vision-instruct (rendered images read by the zero-shot image estimator)")
     p.add_argument("--samplers", default=",".join(DEFAULT_SAMPLERS), help="registry sampler names")
     p.add_argument("--seeds", default=None, help="comma list of seeds (default 0,1; --quick 0)")
     p.add_argument("--frames", type=int, default=None, help="test frames per seed (default 300; --quick 100)")
@@ -61,6 +61,7 @@ def register(sub) -> None:
 def config_from_args(args) -> BenchConfig:
     from fss_sat.constraints.derive import parse_rules
     from fss_sat.evaluation.estimators import PRESET_NAMES
+    from fss_sat.evaluation.vision import VISION_PRESETS
     from fss_sat.evaluation.metrics import COMPLETE_RULES
     from fss_sat.evaluation.registry import SamplerSpec
     from fss_sat.samplers.base import check_threshold
@@ -79,8 +80,8 @@ def config_from_args(args) -> BenchConfig:
     seeds = _int_list(args.seeds, "seeds") if args.seeds is not None else ((0,) if args.quick else (0, 1))
     ests = _names(args.estimators, "estimators")
     for e in ests:
-        if e not in PRESET_NAMES:
-            raise InputError(f"unknown estimator '{e}': choose from {', '.join(PRESET_NAMES)}")
+        if e not in PRESET_NAMES + VISION_PRESETS:
+            raise InputError(f"unknown estimator '{e}': choose from {', '.join(PRESET_NAMES + VISION_PRESETS)}")
     rules = ",".join(parse_rules(args.rules)) if args.rules else COMPLETE_RULES
     spec = SamplerSpec(threshold=check_threshold(args.threshold), backend=args.backend, rules=rules, timeout=args.timeout)
     ddir = Path(args.domains_dir) if args.domains_dir else default_domains_dir()

@@ -206,8 +206,11 @@ def _problem_ref(item: str, domains_dir: Path) -> ProblemRef:
 
 def _noise_model(est: Any, task):
     from fss_sat.evaluation.estimators import NoiseModel, preset
+    from fss_sat.evaluation.vision import VISION_PRESETS, VisionEstimator, vision_preset
 
-    return est if isinstance(est, NoiseModel) else preset(str(est), task)
+    if isinstance(est, (NoiseModel, VisionEstimator)):
+        return est
+    return vision_preset(str(est)) if str(est) in VISION_PRESETS else preset(str(est), task)
 
 
 def run_bench(
