@@ -31,6 +31,7 @@ RANKS: dict[str, int] = {
     "samplers": 11,
     "adapters": 12,
     "planning": 12,
+    "scenes": 12,  # rendering and the image estimator: domain, features and errors only
     "temporal": 13,
     "evaluation": 15,
     "debug": 15,

@@ -120,12 +120,10 @@ class ImageEstimator:
         held = {i: _held_margin(seen[i], gripper) for i in L.items}
         z = np.zeros(self.task.n_features)
         for k, (role, args) in enumerate(self._atoms):
-            if role == "place":
-                z[k] = _rest_margin(seen[args[0]], seen[args[1]]) - max(0.0, held[args[0]])
-            elif role == "stack":
-                z[k] = _rest_margin(seen[args[0]], seen[args[1]]) - max(0.0, held[args[0]])
+            if role in ("place", "stack"):  # geometry alone: a held item hanging just above looks as if it stood
+                z[k] = _rest_margin(seen[args[0]], seen[args[1]])
             elif role == "base":
-                z[k] = _rest_margin(seen[args[0]], table) - max(0.0, held[args[0]])
+                z[k] = _rest_margin(seen[args[0]], table)
             elif role == "held":
                 z[k] = held[args[0]]
             elif role == "empty":

@@ -3,8 +3,8 @@
 Items are coloured boxes standing on coloured regions (tables, table sections) or stacked in
 towers on a table (blocksworld); a steel gripper holds at most one item, its jaws covering the
 item's sides. Two variants, as in the seed paper:
-- `instruct=False` (the `vlm` preset): a held item hangs just above a support, a pixel or three
-  over it, as right after a pick: the grasp is ambiguous in the image;
+- `instruct=False` (the `vision` preset): a held item hangs two to four rows above a support,
+  as right after a pick: the grasp is ambiguous in the image;
 - `instruct=True`: a held item is lifted to a fixed place in the air.
 `CameraEffects` then applies per-frame brightness, blur, sensor noise, a grey occluder and a
 look-alike distractor, each drawn from the frame's generator. `save_png` writes the image.
@@ -137,7 +137,7 @@ def scene_boxes(task: Task, layout: SceneLayout, bits: np.ndarray, rng: np.rando
         if not instruct and tops:  # just above a support, as right after the pick
             top, x0, x1 = tops[int(rng.integers(0, len(tops)))]
             x = int(rng.integers(x0, max(x0 + 1, x1 - iw + 1)))
-            y = top - ih - int(rng.integers(1, 4))
+            y = top - ih - int(rng.integers(2, 5))  # 2-4 rows above: the contact margin is near 0
         boxes.append((y, y + ih, x, x + iw, layout.colour(held[0])))
         boxes.extend(_gripper(y - 6, x - 3, iw + 6, ih))
     else:

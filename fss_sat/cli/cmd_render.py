@@ -1,0 +1,30 @@
+"""`fss-sat render DOMAIN PROBLEM --states S.csv -o DIR [--effects clean|camera] [--vlm] [--seed N]`."""
+
+from __future__ import annotations
+
+from fss_sat.cli.common import add_task_args, task_from
+
+
+def register(sub) -> None:
+    p = sub.add_parser("render", help="render states as PNG images (tables, realrobot, blocksworld)")
+    add_task_args(p)
+    p.add_argument("--states", required=True, metavar="S.csv", help="a States CSV: one image per row")
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="folder for frame_00001.png, ...")
+    p.add_argument("--effects", default="clean", choices=("clean", "camera"), help="camera effects (default clean)")
+    p.add_argument("--vlm", action="store_true", help="the vision variant: a held item hangs just above its support")
+    p.add_argument("--seed", type=int, default=0, help="frame k is drawn from the generator seeded [seed, k]")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from fss_sat.io import read_states
+    from fss_sat.scenes import CAMERA, CLEAN, layout_for, render_states, write_pngs
+
+    task = task_from(args)
+    layout = layout_for(task)
+    states = read_states(task, args.states)
+    images = render_states(task, layout, states, effects=CAMERA if args.effects == "camera" else CLEAN,
+                           instruct=not args.vlm, seed=args.seed)
+    paths = write_pngs(images, args.output)
+    print(f"wrote {len(paths)} images to {args.output}")
+    return 0
