@@ -11,7 +11,11 @@ With `--plan`, it also scores plan success (`fss_sat.evaluation.plan_success`): 
 pyperplan plan from the estimated state, executed from the true state, and prints plan success
 beside validity for each sampler.
 
-Run: python benchmarks/bench_replication.py [--seeds 0,1,2] [--frames 300] [--quick] [--plan]
+`--estimators vision,vision-instruct` runs the same tables on rendered images read by the
+zero-shot image estimator (`fss_sat.evaluation.vision`); the paper's numbers are matched to
+them as `vision` ~ `vlm` and `vision-instruct` ~ `vlm-instruct`.
+
+Run: python benchmarks/bench_replication.py [--seeds 0,1,2] [--frames 300] [--quick] [--plan] [--estimators vlm,vlm-instruct]
 """
 
 from __future__ import annotations
@@ -42,6 +46,21 @@ PLAN_SAMPLERS = ("threshold", "greedy", "maxsat", "exact", "nn", "nn+maxsat")
 SIM = {"tables": "simulated (tables)", "realrobot": "real robot (realrobot)"}
 
 
+def paper_key(domain: str, estimator: str) -> tuple[str, str]:
+    """The paper's setting a preset stands for: `vision` for `vlm`, `vision-instruct` for `vlm-instruct`."""
+    return domain, estimator.replace("vision", "vlm")
+
+
+def settings(rows: dict) -> list[tuple[str, str]]:
+    """(domain, estimator) pairs of the run, in the paper's order."""
+    out = []
+    for d, e in PAPER_AUC_CHANGE:
+        for (d2, e2, smp) in rows:
+            if smp == "threshold" and paper_key(d2, e2) == (d, e) and (d2, e2) not in out:
+                out.append((d2, e2))
+    return out
+
+
 def rel(new: float, old: float) -> float:
     return float("inf") if old == 0 else 100.0 * (new - old) / old
 
@@ -57,6 +76,7 @@ def main() -> None:
     ap.add_argument("--train-frames", type=int, default=1000)
     ap.add_argument("--problems", default="tables/p03,realrobot/p03")
     ap.add_argument("--quick", action="store_true", help="1 seed, 100 frames")
+    ap.add_argument("--estimators", default="vlm,vlm-instruct", help="estimator presets (vision,vision-instruct: rendered images)")
     ap.add_argument("--no-nn", action="store_true", help="leave out the neural rows (no torch training)")
     ap.add_argument("--plan", action="store_true", help="also score plan success (needs fss_sat[planning])")
     ap.add_argument("--plan-frames", type=int, default=None, help="plan the first N test frames per seed")
@@ -66,8 +86,9 @@ def main() -> None:
     frames = 100 if args.quick else args.frames
     problems = resolve_problems([], args.problems.split(","), default_domains_dir())
     samplers = ("threshold", "greedy", "maxsat", "exact") + (() if args.no_nn else NN_SAMPLERS)
+    ests = tuple(args.estimators.split(","))
     cfg = BenchConfig(
-        problems=problems, samplers=samplers, seeds=seeds, frames=frames, train_frames=args.train_frames,
+        problems=problems, estimators=ests, samplers=samplers, seeds=seeds, frames=frames, train_frames=args.train_frames,
         plan=args.plan, plan_frames=args.plan_frames, plan_timeout=args.plan_timeout,
     )
     report = run_bench(cfg)
@@ -80,7 +101,7 @@ def main() -> None:
     # per-seed spread of greedy's AUC change (threshold and greedy are cheap to rerun)
     spread: dict[tuple[str, str], list[float]] = {}
     for s in seeds:
-        one = run_bench(BenchConfig(problems=problems, samplers=("threshold", "greedy"), seeds=(s,), frames=frames, train_frames=args.train_frames))
+        one = run_bench(BenchConfig(problems=problems, estimators=ests, samplers=("threshold", "greedy"), seeds=(s,), frames=frames, train_frames=args.train_frames))
         by = {(r.domain, r.estimator, r.sampler): r for r in one.rows}
         for (d, e, smp), r in by.items():
             if smp == "greedy":
@@ -93,9 +114,8 @@ def main() -> None:
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     checks = {"auc_small_drop": [], "validity_hundreds": [], "raw_below_5_1": [], "maxsat_auc_up": []}
     diffs: list[float] = []
-    for (d, e), paper in PAPER_AUC_CHANGE.items():
-        if (d, e, "threshold") not in rows:
-            continue
+    for d, e in settings(rows):
+        paper = PAPER_AUC_CHANGE[paper_key(d, e)]
         t, g, m = rows[d, e, "threshold"], rows[d, e, "greedy"], rows[d, e, "maxsat"]
         auc = rel(g.micro_pr_auc, t.micro_pr_auc)
         sd = np.array(spread.get((d, e), [auc]))
@@ -115,9 +135,8 @@ def main() -> None:
         print("\n### The neural rows against the paper's (micro-AUC change vs the raw estimator; validity AUC)\n")
         print("| environment | estimator | paper: nn | " + " | ".join(f"ours: {n}" for n in NN_SAMPLERS) + " |")
         print("|---|---|---:|" + "---:|" * len(NN_SAMPLERS))
-        for (d, e), paper in PAPER_NN_CHANGE.items():
-            if (d, e, "threshold") not in rows:
-                continue
+        for d, e in settings(rows):
+            paper = PAPER_NN_CHANGE[paper_key(d, e)]
             t = rows[d, e, "threshold"]
             cells = [f"{pct(rel(rows[d, e, n].micro_pr_auc, t.micro_pr_auc))} / {rows[d, e, n].validity_auc:.2f}" for n in NN_SAMPLERS]
             print(f"| {SIM[d]} | {e} | {paper:+.2f}% | " + " | ".join(cells) + " |")
@@ -127,11 +146,9 @@ def main() -> None:
     print("|---|---|" + "---:|" * len(sizes))
     by_size = {}
     for n in sizes:
-        one = run_bench(BenchConfig(problems=problems, samplers=("threshold", "greedy"), seeds=seeds, frames=frames, train_frames=n))
+        one = run_bench(BenchConfig(problems=problems, estimators=ests, samplers=("threshold", "greedy"), seeds=seeds, frames=frames, train_frames=n))
         by_size[n] = {(r.domain, r.estimator, r.sampler): r for r in one.rows}
-    for (d, e) in PAPER_AUC_CHANGE:
-        if (d, e, "threshold") not in rows:
-            continue
+    for d, e in settings(rows):
         cells = [pct(rel(by_size[n][d, e, "greedy"].micro_pr_auc, by_size[n][d, e, "threshold"].micro_pr_auc)) for n in sizes]
         print(f"| {SIM[d]} | {e} | " + " | ".join(cells) + " |")
     print("\nPaper, validity: raw VLM and VLM + instruct validity AUC below 5.1%; cooc and nn raise it by hundreds of percent.\n")

@@ -303,7 +303,9 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: fl
             for seed in cfg.seeds:
                 train = random_walk(task, cfg.train_frames, fail_prob=cfg.fail_prob, random_state=[seed, 0])
                 test = random_walk(task, cfg.frames, fail_prob=cfg.fail_prob, random_state=[seed, 1])
-                P_train = model.probabilities(task, train, [seed, 2], estimator_seed=seed)
+                # only the neural samplers learn from the estimator's outputs (rendering them costs)
+                needs = any(s.startswith("nn") for s in samplers)
+                P_train = model.probabilities(task, train, [seed, 2], estimator_seed=seed) if needs else None
                 P = model.probabilities(task, test, [seed, 3], estimator_seed=seed)
                 ff.append(fraction_false(test.states, keep))
                 opt, ll_source = M.optimal_log_likelihood(task, P, space=space, max_states=cfg.max_states, timeout=spec.timeout)

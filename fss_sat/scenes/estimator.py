@@ -5,7 +5,8 @@ Like a VLM told the object names, `ImageEstimator` is told only each object's co
 1. the gain is estimated from the floor (the pixels whose chromaticity is the background's),
    and divided out;
 2. every object (and the gripper, and blocksworld's table) is segmented by colour distance
-   to its known colour, keeping the largest 4-connected component (`scipy.ndimage.label`);
+   to its known colour (all colours in one matrix product), keeping the largest 4-connected
+   component (`scipy.ndimage.label`);
 3. every atom gets a soft margin from geometry, mapped through a sigmoid:
    - standing on a support (`place`, `stack`, `base`): the horizontal overlap with the
      support, and the gap between the item's bottom row and the support's top row;
@@ -43,8 +44,8 @@ def _bbox(mask: np.ndarray) -> tuple[int, int, int, int, int] | None:
     k = int(np.argmax(sizes)) + 1
     if sizes[k - 1] < MIN_PIXELS:
         return None
-    ys, xs = np.nonzero(lab == k)
-    return int(ys.min()), int(ys.max()), int(xs.min()), int(xs.max()), int(sizes[k - 1])
+    ys, xs = ndimage.find_objects(lab, max_label=k)[k - 1]
+    return ys.start, ys.stop - 1, xs.start, xs.stop - 1, int(sizes[k - 1])
 
 
 def _overlap(a: tuple, b: tuple) -> float:
@@ -106,17 +107,25 @@ class ImageEstimator:
                 img = img / gain
         return img
 
-    def _find(self, img: np.ndarray, colour: tuple[int, int, int]) -> tuple | None:
-        d = np.sqrt(((img - np.asarray(colour, dtype=np.float64)) ** 2).sum(axis=2))
-        return _bbox(d < self.tolerance)
+    def _segment(self, img: np.ndarray, colours: list[tuple[int, int, int]]) -> list[tuple | None]:
+        """The largest component of each colour's pixels (within `tolerance`), all colours at
+        once: squared distances as `|x|^2 - 2 x.c + |c|^2`, one matrix product."""
+        H, W, _ = img.shape
+        X = img.reshape(-1, 3)
+        C = np.asarray(colours, dtype=np.float64)
+        d2 = (X * X).sum(axis=1)[:, None] - 2.0 * (X @ C.T) + (C * C).sum(axis=1)[None, :]
+        masks = d2 < self.tolerance**2
+        return [_bbox(masks[:, k].reshape(H, W)) for k in range(len(colours))]
 
     def margins(self, image: Any) -> np.ndarray:
         """The log-odds (margins) per feature for one image."""
         img = self._normalised(image)
         L = self.layout
-        seen = {name: self._find(img, L.colour(name)) for name in (*L.regions, *L.items)}
-        gripper = self._find(img, GRIPPER)
-        table = self._find(img, TABLE) if L.stacking else None
+        names = (*L.regions, *L.items)
+        found = self._segment(img, [L.colour(n) for n in names] + [GRIPPER, TABLE])
+        seen = dict(zip(names, found))
+        gripper = found[len(names)]
+        table = found[len(names) + 1] if L.stacking else None
         held = {i: _held_margin(seen[i], gripper) for i in L.items}
         z = np.zeros(self.task.n_features)
         for k, (role, args) in enumerate(self._atoms):

@@ -222,7 +222,10 @@ def render_states(
 
 def save_png(image: np.ndarray, path: str | Path) -> None:
     """Write an image as PNG (Pillow; no timestamps or metadata, so the bytes are reproducible)."""
-    from PIL import Image
+    try:
+        from PIL import Image
+    except ImportError:
+        raise InputError("writing PNG images needs Pillow: pip install 'fss_sat[vision]'") from None
 
     Image.fromarray(np.asarray(image, dtype=np.uint8), mode="RGB").save(str(path), format="PNG", optimize=False)
 
