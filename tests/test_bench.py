@@ -14,7 +14,7 @@ from fss_sat.evaluation.bench import ROW_KEYS, BenchConfig, resolve_problems, ru
 KEYS = (
     "domain", "problem", "estimator", "sampler", "micro_pr_auc", "micro_roc_auc", "validity",
     "validity_auc", "exact_match", "hamming_acc", "ll_gap", "ms_median", "ms_p95", "frames",
-    "plan_found", "plan_success", "plan_timeouts",
+    "timeouts", "gap_bound_max", "plan_found", "plan_success", "plan_timeouts",
 )
 TABLE_KEYS = KEYS[:-3]  # the plan columns are printed only when a run plans (--plan)
 
@@ -122,3 +122,14 @@ def test_cli_bad_options(args, msg):
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error:") and msg in lines[0], r.stderr
+
+
+def test_rows_report_solver_timeouts_and_gap_bounds():
+    """maxsat and exact claim an optimum (gap 0, no timeouts here); threshold and greedy do not."""
+    rows = preset_rows()
+    for (d, e, s), r in rows.items():
+        assert r.timeouts == 0
+        if s == "maxsat":
+            assert r.gap_bound_max == 0.0 and r.to_dict()["gap_bound_max"] == 0.0
+        if s in ("threshold", "greedy"):
+            assert r.to_dict()["gap_bound_max"] is None

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from fss_sat.errors import InputError
-from fss_sat.evaluation.metrics import predict_at_threshold, timed_predict
+from fss_sat.evaluation.metrics import predict_at_threshold, timed_predict_with_status
 from fss_sat.evaluation.registry import SamplerSpec, TrainingData
 
 DEFAULT_CHUNK = 100
@@ -79,13 +79,16 @@ class SamplerJob:
 @dataclass(frozen=True, slots=True)
 class BatchResult:
     """States at the spec's threshold, scores (`predict_proba`, or None), per-frame ms, and the
-    states at each extra threshold (`T x N x F`, or None)."""
+    states at each extra threshold (`T x N x F`, or None); per frame, whether the solver timed
+    out and its gap bound in nats (NaN where the sampler claims no optimum)."""
 
     states: np.ndarray
     scores: np.ndarray | None
     ms: np.ndarray
     threshold_states: np.ndarray | None
     thresholds: tuple[float, ...] = ()
+    timed_out: np.ndarray | None = None
+    gap_bound: np.ndarray | None = None
 
 
 # ------------------------------------------------------------------ worker side
@@ -117,18 +120,19 @@ def clear_cache() -> None:
 
 def run_chunk(
     job: SamplerJob, P: np.ndarray, thresholds: Sequence[float] = (), scores: bool = True
-) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None]:
-    """One chunk on a worker: timed per-frame `predict`, optional scores and threshold sweep."""
+) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None, np.ndarray, np.ndarray]:
+    """One chunk on a worker: timed per-frame `predict` with solver status, optional scores and
+    threshold sweep."""
     sampler = worker_sampler(job)
     arr = np.array(P, dtype=float)  # a private, writable copy (joblib may hand in a read-only memmap)
-    out, ms = timed_predict(sampler, arr)
+    out, ms, timed, gap = timed_predict_with_status(sampler, arr)
     S = sampler.predict_proba(arr) if scores else None
     T = None
     if thresholds:
         T = np.zeros((len(thresholds), *arr.shape), dtype=bool)
         for k, t in enumerate(thresholds):
             T[k] = out if float(t) == float(sampler.threshold) else predict_at_threshold(sampler, float(t), arr)
-    return out, S, ms, T
+    return out, S, ms, T, timed, gap
 
 
 # ------------------------------------------------------------------ driver
@@ -197,7 +201,9 @@ def run_many(
         S = np.concatenate([r[1] for r in mine]) if scores else None
         ms = np.concatenate([r[2] for r in mine])
         T = np.concatenate([r[3] for r in mine], axis=1) if thr else None
-        out.append(BatchResult(states, S, ms, T, thr))
+        timed = np.concatenate([r[4] for r in mine])
+        gap = np.concatenate([r[5] for r in mine])
+        out.append(BatchResult(states, S, ms, T, thr, timed, gap))
     return out
 
 

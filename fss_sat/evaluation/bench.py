@@ -85,6 +85,8 @@ class BenchRow:
     ms_median: float
     ms_p95: float
     frames: int
+    timeouts: int = 0  # frames whose solver hit the timeout (their states are the best found)
+    gap_bound_max: float = math.nan  # the largest per-frame gap bound (nats); nan: no optimum claimed
     plan_found: float = math.nan  # `fss_sat.evaluation.plan_success`; nan when not planned
     plan_success: float = math.nan
     plan_timeouts: int | None = None
@@ -204,6 +206,13 @@ def _problem_ref(item: str, domains_dir: Path) -> ProblemRef:
 # ------------------------------------------------------------------ running
 
 
+def _nanmax(a: np.ndarray) -> float:
+    """The largest non-NaN value, NaN when there is none (no sampler claimed an optimum)."""
+    import numpy as np
+
+    return float(np.nanmax(a)) if a.size and not np.isnan(a).all() else math.nan
+
+
 def _noise_model(est: Any, task):
     from fss_sat.evaluation.estimators import NoiseModel, preset
     from fss_sat.evaluation.vision import VISION_PRESETS, VisionEstimator, vision_preset
@@ -298,7 +307,9 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: fl
         scorer = PlanScorer(task, planner) if planner is not None else None
         for est in cfg.estimators:
             model = _noise_model(est, task)
-            pooled: dict[str, dict[str, list]] = {s: {"Y": [], "S": [], "X": [], "T": [], "ms": [], "gap": [], "plan": []} for s in samplers}
+            pooled: dict[str, dict[str, list]] = {
+                s: {"Y": [], "S": [], "X": [], "T": [], "ms": [], "gap": [], "plan": [], "timed": [], "bound": []} for s in samplers
+            }
             work, meta = [], []
             for seed in cfg.seeds:
                 train = random_walk(task, cfg.train_frames, fail_prob=cfg.fail_prob, random_state=[seed, 0])
@@ -326,6 +337,8 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: fl
                 acc["T"].append(res.threshold_states)
                 acc["ms"].append(res.ms)
                 acc["gap"].append(opt - _ll(P, res.states))
+                acc["timed"].append(res.timed_out)
+                acc["bound"].append(res.gap_bound)
                 k = cfg.plan_frames or len(Y_true)
                 acc["plan"].append((res.states[:k], Y_true[:k]))
             for name in samplers:
@@ -352,6 +365,8 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: fl
                     ms_median=lat.ms_median,
                     ms_p95=lat.ms_p95,
                     frames=int(Y.shape[0]),
+                    timeouts=int(np.concatenate(acc["timed"]).sum()),
+                    gap_bound_max=_nanmax(np.concatenate(acc["bound"])),
                     **plan,
                 )
                 results.append(BenchResult(row, Y[:, keep], S[:, keep], curve, lat.frames_per_s))

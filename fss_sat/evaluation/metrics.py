@@ -326,3 +326,23 @@ def timed_predict(sampler, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         out[i] = sampler.predict(arr[i : i + 1])[0]
         ms[i] = (time.perf_counter() - t0) * 1e3
     return out, ms
+
+
+def timed_predict_with_status(sampler, P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`timed_predict` plus each frame's solver status from the sampler's `result_`: timed out
+    (bool) and gap bound in nats (NaN for samplers that claim no optimum: no `result_`)."""
+    arr = np.asarray(P, dtype=float)
+    out = np.zeros(arr.shape, dtype=bool)
+    ms = np.zeros(arr.shape[0])
+    timed = np.zeros(arr.shape[0], dtype=bool)
+    gap = np.full(arr.shape[0], np.nan)
+    for i in range(arr.shape[0]):
+        t0 = time.perf_counter()
+        out[i] = sampler.predict(arr[i : i + 1])[0]
+        ms[i] = (time.perf_counter() - t0) * 1e3
+        res = getattr(sampler, "result_", None)
+        if res is not None:
+            timed[i] = bool(np.asarray(res.timed_out)[0])
+            if res.gap_bound is not None:
+                gap[i] = float(np.asarray(res.gap_bound)[0])
+    return out, ms, timed, gap
