@@ -146,3 +146,17 @@ def test_render_cli_writes_pngs(tmp):
     assert all(a.read_bytes() == b.read_bytes() for a, b in zip(files, sorted(again.glob("*.png"))))
     bad = run_cli("render", *problem_paths("gripper", "p01"), "--states", str(states), "-o", str(out))
     assert bad.returncode == 2 and bad.stderr.startswith("error:") and "Traceback" not in bad.stderr
+
+
+def test_vision_presets_run_through_the_bench():
+    from fss_sat.evaluation.bench import ROW_KEYS, BenchConfig, resolve_problems, run_bench
+    from fss_sat.shipped import domains_root
+
+    cfg = BenchConfig(problems=resolve_problems([], ["tables/p01"], domains_root()), estimators=("vision", "vision-instruct"),
+                      samplers=("threshold", "maxsat"), seeds=(0,), frames=30, train_frames=60)
+    rows = run_bench(cfg).rows
+    assert {(r.estimator, r.sampler) for r in rows} == {(e, s) for e in ("vision", "vision-instruct") for s in ("threshold", "maxsat")}
+    assert all(tuple(r.to_dict()) == ROW_KEYS for r in rows)
+    assert all(r.validity == 1.0 for r in rows if r.sampler == "maxsat")
+    again = run_bench(cfg).rows  # seeded: the renderings and so the rows repeat
+    assert [r.micro_pr_auc for r in rows] == [r.micro_pr_auc for r in again]
