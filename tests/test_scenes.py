@@ -160,3 +160,26 @@ def test_vision_presets_run_through_the_bench():
     assert all(r.validity == 1.0 for r in rows if r.sampler == "maxsat")
     again = run_bench(cfg).rows  # seeded: the renderings and so the rows repeat
     assert [r.micro_pr_auc for r in rows] == [r.micro_pr_auc for r in again]
+
+
+KITCHEN = """(define (domain kitchen) (:requirements :strips :typing) (:types thing shelf)
+  (:predicates (at ?t - thing ?s - shelf) (holding ?t - thing) (hand-free))
+  (:action take :parameters (?t - thing ?s - shelf) :precondition (and (at ?t ?s) (hand-free))
+    :effect (and (not (at ?t ?s)) (not (hand-free)) (holding ?t)))
+  (:action put :parameters (?t - thing ?s - shelf) :precondition (holding ?t)
+    :effect (and (at ?t ?s) (hand-free) (not (holding ?t)))))"""
+KITCHEN_P = """(define (problem k) (:domain kitchen) (:objects cup pan jar bowl - thing top middle bottom - shelf)
+  (:init (at cup top) (at pan middle) (at jar bottom) (at bowl bottom) (hand-free)) (:goal (and (at cup bottom))))"""
+
+
+def test_a_domain_nobody_here_wrote_renders_from_a_spec():
+    from fss_sat import load_task
+
+    t = load_task(KITCHEN, KITCHEN_P)
+    L = layout_for(t, {"place": "at", "held": "holding", "empty": "hand-free"})
+    assert L.regions == ("top", "middle", "bottom") and L.items == ("cup", "pan", "jar", "bowl")
+    S = random_walk(t, 120, random_state=3).states
+    est = ImageEstimator(t, L)
+    for instruct in (True, False):
+        P = est.estimate_probabilities(render_states(t, L, S, instruct=instruct, seed=1))
+        assert ((P > 0.5) == S).mean() >= 0.99
