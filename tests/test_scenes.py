@@ -183,3 +183,11 @@ def test_a_domain_nobody_here_wrote_renders_from_a_spec():
     for instruct in (True, False):
         P = est.estimate_probabilities(render_states(t, L, S, instruct=instruct, seed=1))
         assert ((P > 0.5) == S).mean() >= 0.99
+
+
+def test_too_many_objects_for_distinct_colours_is_a_clear_error():
+    """Up to 30 blocks get colours at least 60 apart; 40 do not, and say so instead of guessing."""
+    big = generated_task("blocksworld", 30)
+    assert len(layout_for(big).items) == 30
+    with pytest.raises(InputError, match="cannot pick 40 colours"):
+        layout_for(generated_task("blocksworld", 40))

@@ -64,10 +64,14 @@ class SceneLayout:
         return self.predicate("stack") is not None
 
 
+MIN_DISTANCE = 60  # RGB distance between any two objects' colours (and the floor, gripper, table)
+PALETTE_TRIES = 5_000
+
+
 def _palette(k: int) -> Colour:
     """The k-th colour of a fixed, well-spread hue sequence (golden-ratio steps)."""
     h = (0.07 + 0.618034 * k) % 1.0
-    s, v = (0.75, 0.85) if k % 2 == 0 else (0.55, 0.65)
+    s, v = ((0.75, 0.85), (0.55, 0.65), (0.95, 0.55), (0.35, 0.95), (0.9, 0.35))[k % 5]
     r, g, b = colorsys.hsv_to_rgb(h, s, v)
     return int(r * 255), int(g * 255), int(b * 255)
 
@@ -91,7 +95,12 @@ def _colours(items: tuple[str, ...], regions: tuple[str, ...], given: Mapping[st
         c = _named(name)
         if c is not None and name in regions:
             c = tuple(int(v * shade + 255 * (1 - shade) * 0.25) for v in c)  # type: ignore[assignment]
-        while c is None or any(sum((a - b) ** 2 for a, b in zip(c, o)) < 60**2 for o in (*out.values(), BACKGROUND, GRIPPER, TABLE)):
+        while c is None or any(sum((a - b) ** 2 for a, b in zip(c, o)) < MIN_DISTANCE**2 for o in (*out.values(), BACKGROUND, GRIPPER, TABLE)):
+            if k >= PALETTE_TRIES:
+                raise InputError(
+                    f"cannot pick {len(items) + len(regions)} colours at least {MIN_DISTANCE} apart: "
+                    "give the objects' colours in the layout spec"
+                )
             c = _palette(k)
             k += 1
         out[name] = c  # type: ignore[assignment]
