@@ -85,7 +85,9 @@ def _named(name: str) -> Colour | None:
 
 def _colours(items: tuple[str, ...], regions: tuple[str, ...], given: Mapping[str, Colour], shade: float) -> tuple[tuple[str, Colour], ...]:
     """Named colours where the name says one (regions shaded), the palette for the rest; an
-    object's colour must differ from every other one's by at least 60 (RGB distance)."""
+    object's colour must differ from every other one's, the floor's, the gripper's and the
+    table's by at least `MIN_DISTANCE` (RGB), else it too comes from the palette (blocksworld's
+    table is wood, so a `wood-table` object gets a palette colour)."""
     out: dict[str, Colour] = {}
     k = 0
     for name in (*regions, *items):
