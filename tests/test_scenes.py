@@ -40,8 +40,9 @@ def test_rendering_is_byte_identical_per_seed(instruct):
     assert all(x.tobytes() == y.tobytes() for x, y in zip(a, b))
     assert any(x.tobytes() != z.tobytes() for x, z in zip(a, c))
     assert a[0].dtype == np.uint8 and a[0].ndim == 3
-    # a frame's image does not depend on the frames before it
-    assert render_states(t, L, S[5:6], effects=CAMERA, instruct=instruct, seed=7)[0].tobytes() != b""
+    # frame k is drawn from the generator seeded [seed, k]: it does not depend on the other frames
+    alone = render_state(t, L, S[5], effects=CAMERA, instruct=instruct, random_state=np.random.default_rng([7, 5]))
+    assert alone.tobytes() == a[5].tobytes()
 
 
 @pytest.mark.parametrize("domain,problem", PROBLEMS)
