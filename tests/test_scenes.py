@@ -19,9 +19,8 @@ from fss_sat.scenes import CAMERA, CameraEffects, ImageEstimator, layout_for, la
 
 PROBLEMS = [("tables", "p03"), ("realrobot", "p03"), ("blocksworld", "p05")]
 #: atom error rate of the estimator under `CAMERA` effects, per variant, measured on 300
-#: walk frames of each problem (tables 4.5 / 4.6%, realrobot 1.0 / 1.4%, blocksworld 4.1 / 4.8%,
-#: vision-instruct / vision; clean renderings: 0-0.4%):
-#: the documented band, with margin
+#: walk frames of each problem (tables 3.6 / 4.1%, realrobot 1.0 / 1.1%, blocksworld 4.5 / 5.1%,
+#: vision-instruct / vision; clean renderings: 0-0.4%): the documented band, with margin
 CAMERA_BAND = (0.005, 0.12)
 
 
