@@ -1,7 +1,7 @@
 """Render a state as an RGB image (numpy, uint8 `H x W x 3`), deterministic per seed.
 
-Items are coloured boxes standing on coloured regions (tables, table sections) or stacked in
-towers on a table (blocksworld); a steel gripper holds at most one item, its jaws covering the
+Items are coloured shapes (boxes, discs, cones) standing on coloured regions (tables, table
+sections), or blocks stacked in towers on a table (blocksworld); a steel gripper holds at most one item, its jaws covering the
 item's sides. Two variants, as in the seed paper:
 - `instruct=False` (the `vision` preset): a held item hangs two to four rows above a support,
   as right after a pick: the grasp is ambiguous in the image;
@@ -56,7 +56,8 @@ class CameraEffects:
 CLEAN = CameraEffects()
 CAMERA = CameraEffects(brightness=0.2, blur=0.5, noise=6.0, occluder=0.3, distractor=0.3)
 
-Box = tuple[int, int, int, int, tuple[int, int, int]]  # y0, y1, x0, x1 (exclusive), colour
+Box = tuple  # (y0, y1, x0, x1 (exclusive), colour) or the same plus a shape from SHAPES
+SHAPES = ("box", "disc", "cone")  # items of tables-like domains cycle through them; blocks are boxes
 
 
 def canvas_size(layout: SceneLayout) -> tuple[int, int]:
@@ -130,7 +131,7 @@ def scene_boxes(task: Task, layout: SceneLayout, bits: np.ndarray, rng: np.rando
                 seen.add(item)
                 cx = x0 + (j + 0.5) * REGION_W / len(items) + rng.uniform(-2, 2)
                 xi = int(round(min(max(cx - ITEM_W / 2, x0), x0 + REGION_W - ITEM_W)))
-                boxes.append((y_top - ITEM_H, y_top, xi, xi + ITEM_W, layout.colour(item)))
+                boxes.append((y_top - ITEM_H, y_top, xi, xi + ITEM_W, layout.colour(item), _shape(layout, item)))
         iw, ih = ITEM_W, ITEM_H
     if held:
         x, y = W // 2 - iw // 2, GRIP_TOP + 6  # instruct: lifted to a fixed place in the air
@@ -138,12 +139,34 @@ def scene_boxes(task: Task, layout: SceneLayout, bits: np.ndarray, rng: np.rando
             top, x0, x1 = tops[int(rng.integers(0, len(tops)))]
             x = int(rng.integers(x0, max(x0 + 1, x1 - iw + 1)))
             y = top - ih - int(rng.integers(2, 5))  # 2-4 rows above: the contact margin is near 0
-        boxes.append((y, y + ih, x, x + iw, layout.colour(held[0])))
+        boxes.append((y, y + ih, x, x + iw, layout.colour(held[0]), "box" if layout.stacking else _shape(layout, held[0])))
         boxes.extend(_gripper(y - 6, x - 3, iw + 6, ih))
     else:
         x = int(rng.integers(6, max(7, W - 22))) if not instruct else W // 2 - 8
         boxes.extend(_gripper(GRIP_TOP, x, 16, 0))
     return boxes
+
+
+def _shape(layout: SceneLayout, item: str) -> str:
+    return SHAPES[layout.items.index(item) % len(SHAPES)]
+
+
+def _paint(img: np.ndarray, y0: int, y1: int, x0: int, x1: int, colour: tuple, shape: str = "box") -> None:
+    """Fill a box, or the disc or cone (apex up, base on the bottom row) inscribed in it."""
+    H, W = img.shape[:2]
+    ya, yb, xa, xb = max(0, y0), min(H, y1), max(0, x0), min(W, x1)
+    if ya >= yb or xa >= xb:
+        return
+    if shape == "box":
+        img[ya:yb, xa:xb] = colour
+        return
+    h, w = y1 - y0, x1 - x0
+    yy, xx = np.mgrid[ya - y0 : yb - y0, xa - x0 : xb - x0] + 0.5
+    if shape == "disc":
+        mask = ((yy - h / 2) / (h / 2)) ** 2 + ((xx - w / 2) / (w / 2)) ** 2 <= 1.0
+    else:  # cone: width grows from the apex at the top to the full box at the bottom
+        mask = np.abs(xx - w / 2) <= (yy / h) * (w / 2) + 0.5
+    img[ya:yb, xa:xb][mask] = colour
 
 
 def _gripper(y: int, x: int, width: int, grip: int) -> list[Box]:
@@ -185,8 +208,8 @@ def render_state(
         h, w = int(rng.integers(10, 24)), int(rng.integers(10, 24))
         y, x = int(rng.integers(0, H - h)), int(rng.integers(0, W - w))
         boxes.append((y, y + h, x, x + w, (128, 128, 128)))
-    for y0, y1, x0, x1, colour in boxes:
-        img[max(0, y0) : max(0, y1), max(0, x0) : max(0, x1)] = colour
+    for box in boxes:
+        _paint(img, *box)
     gain = 1.0 + rng.uniform(-effects.brightness, effects.brightness)
     img *= gain
     if rng.random() < effects.blur:
