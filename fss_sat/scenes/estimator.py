@@ -96,6 +96,8 @@ class ImageEstimator:
         arr = np.asarray(image)
         if arr.ndim != 3 or arr.shape[2] != 3:
             raise InputError(f"an image must be H x W x 3 (RGB), got shape {arr.shape}")
+        if arr.dtype != np.uint8:  # a float image in [0, 1] would be read as black: say so
+            raise InputError(f"an image must be uint8 RGB (0-255), got dtype {arr.dtype}")
         img = arr.astype(np.float64)
         bg = np.asarray(BACKGROUND, dtype=np.float64)
         s = img.sum(axis=2, keepdims=True)
