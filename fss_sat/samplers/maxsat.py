@@ -37,7 +37,7 @@ from fss_sat.constraints.base import Constraint, ConstraintConfig, find_cycle
 from fss_sat.encode import Encoding, encode
 from fss_sat.errors import InputError, SolverError, StateSpaceError
 from fss_sat.samplers.base import MaxSatResult, Sampler, log_odds, rng_of
-from fss_sat.samplers.tiers import AUTO_BANS_PER_FRAME, SOLVED_CACHE, cpsat_backend, portfolio_circuit, ranked_backend
+from fss_sat.samplers.tiers import AUTO_BANS_PER_FRAME, SOLVED_CACHE, cpsat_backend, portfolio_circuit, ranked_backend, ranked_is_strong
 from fss_sat.solve import INFEASIBLE, SatOracle, make_backend
 
 BACKENDS = ("rc2", "cpsat", "compiled")  # "compiled": delegate to CompiledSampler
@@ -150,8 +150,9 @@ class MaxSatSampler(Sampler):
     def _strong_backend(self, base: Encoding):
         """The cpsat backend a stalling frame switches to: levels with forest cuts when every
         acyclic relation is functional, else the closure encoding."""
-        backend, strong = ranked_backend(base, self._acyclic, self.task.index)
-        return backend if strong else cpsat_backend(self.encoding_)
+        if ranked_is_strong(base, self._acyclic):
+            return ranked_backend(base, self._acyclic, self.task.index)[0]
+        return cpsat_backend(self.encoding_)
 
     @property
     def cycle_mode(self) -> str:

@@ -12,7 +12,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 from fss_sat.constraints.base import Constraint, edge_of
-from fss_sat.constraints.forest import forest_cuts
+from fss_sat.constraints.forest import forest_cuts, is_functional
 from fss_sat.encode import Encoding
 from fss_sat.errors import SolverError
 from fss_sat.solve import make_backend
@@ -42,7 +42,7 @@ PRESOLVE_MIN_VARS = 100
 CPSAT_PARAMS = {"cp_model_probing_level": 0}
 
 
-def cpsat_backend(enc: Encoding, *, presolve: bool | None = None, params: dict[str, Any] | None = None):
+def cpsat_backend(enc: Encoding, *, presolve: bool | None = None):
     """The cpsat backend for an encoding: cardinality groups as native AtMostOne / ExactlyOne
     (no auxiliaries), the rest as clauses; presolve only on large models unless `presolve`."""
     hard: list[list[int]] = []
@@ -62,8 +62,13 @@ def cpsat_backend(enc: Encoding, *, presolve: bool | None = None, params: dict[s
     pre = big if presolve is None else presolve
     return make_backend(
         "cpsat", hard, enc.n_vars, exactly_one=eo, at_most_one=amo, presolve=pre, core=big and cyclic,
-        params=CPSAT_PARAMS if params is None else params,
+        params=CPSAT_PARAMS,
     )
+
+
+def ranked_is_strong(base: Encoding, acyclic: Sequence[Constraint]) -> bool:
+    """Whether `ranked_backend` would give every relation forest cuts (each is functional)."""
+    return all(len(c.nodes) >= 2 and is_functional(c, base.constraints) for c in acyclic)
 
 
 def ranked_backend(base: Encoding, acyclic: Sequence[Constraint], index: Mapping[str, int]) -> tuple[Any, bool]:
