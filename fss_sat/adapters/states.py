@@ -49,7 +49,7 @@ def _derived_table(task: Task) -> dict[str, Any]:
         raise InputError(f"{task.name}: the task keeps no domain text to evaluate its derived predicates")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # load_task has warned about the same text already
-        _, dtree = parse(task.domain_text, task.domain_path, "domain")
+        _, dtree, _ = parse(task.domain_text, task.domain_path, "domain")
     fluent = frozenset(p.name for p in task.predicates if p.fluent)
     names = frozenset(derived)
     lifter = Lifter(

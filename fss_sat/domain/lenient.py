@@ -91,6 +91,10 @@ def one_parent_per_type(tree, path: str, strict: bool):
     that parent alone gives the same ancestors, and the type is kept under it only; one
     `PddlWarning` per such type, at its second declaration (an error under `strict`). Parents on
     two branches of the hierarchy are a `PddlError`: fss_sat's types have one parent each.
+
+    `object` itself listed as a type (`(:types robot object location)`, as IPC's tidybot does,
+    which the `pddl` package refuses as a keyword) is the root type, declared already: it is
+    dropped from the list. Declaring it below another type is a `PddlError`.
     """
     from lark import Token, Tree
 
@@ -117,8 +121,12 @@ def one_parent_per_type(tree, path: str, strict: bool):
     for members, parent in groups:
         for t in members:
             decls.setdefault(t.value, []).append((t, parent.value if parent is not None else ROOT))
-    twice = [n for n, d in decls.items() if len(d) > 1]
-    if not twice:
+    for t, parent in decls.get(ROOT, ()):
+        if parent != ROOT:
+            raise PddlError(f"{path}:{t.line}:{t.column}: invalid domain: type 'object' is the root type, it cannot be "
+                            f"a subtype of '{parent}'")
+    twice = [n for n, d in decls.items() if len(d) > 1 and n != ROOT]
+    if not twice and ROOT not in decls:
         return tree
     up: dict[str, set[str]] = {n: {p for _, p in d} for n, d in decls.items()}
 
@@ -152,7 +160,7 @@ def one_parent_per_type(tree, path: str, strict: bool):
                                   f"'{parent}'{extra}, as Fast Downward reads it"), stacklevel=4)
     out: list = []
     for members, parent in groups:
-        kept = [t for t in members if t.value not in keep or keep[t.value] is t]
+        kept = [t for t in members if t.value != ROOT and (t.value not in keep or keep[t.value] is t)]
         if kept:
             out.extend(kept)
             if parent is not None:

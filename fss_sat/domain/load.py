@@ -20,6 +20,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from fss_sat.domain import dnf as D
+from fss_sat.domain.costs import DomainCosts, ProblemCosts, ground_cost
 from fss_sat.domain.facts import goal_facts, init_facts, static_truth
 from fss_sat.domain.goal import Goal, goal_of
 from fss_sat.domain.ground import relaxed_groundings, relaxed_prune
@@ -76,14 +77,10 @@ def load_task(domain: str | Path, problem: str | Path, *, strict: bool = False, 
         ppath = "<problem string>"
     names = NameMap.of(dtext, ptext)  # names that start with a digit, as the `pddl` package holds them
     o = names.original
-    domain, dtree = parse(dtext, dpath, "domain", strict=strict, names=names)
+    domain, dtree, dcosts = parse(dtext, dpath, "domain", strict=strict, names=names)
     validate_domain(dtree, dpath)
-    problem, ptree = parse(ptext, ppath, "problem", strict=strict, domain=domain, names=names)
+    problem, ptree, pcosts = parse(ptext, ppath, "problem", strict=strict, domain=domain, names=names)
     warn_negative_init(ptree, ppath)
-
-    if domain.functions:
-        line, col = first_position(dtree, "functions")
-        raise PddlError(f"{dpath}:{line}:{col}: numeric fluents (:functions) are not supported")
 
     dom_name = o(domain.name)
     if o(problem.domain_name) != dom_name:
@@ -206,6 +203,8 @@ def load_task(domain: str | Path, problem: str | Path, *, strict: bool = False, 
     names = [s.name for s in schemas]
     if reachable_only and (derived or len(set(names)) < len(names) or any(s.n_hidden for s in schemas)):
         ground = relaxed_prune(ground, init)  # else the bindings were exactly the relaxed-reachable ones
+    if pcosts.metric:
+        ground = with_costs(ground, dcosts, pcosts)
     goal_lifter = Lifter(ppath, arity, frozenset(objects), derived, lifter.objects_of, lifter.static, lifter.types,
                          lifter.matches)
     return Task(
@@ -227,7 +226,19 @@ def load_task(domain: str | Path, problem: str | Path, *, strict: bool = False, 
         goal=_goal(problem.goal, ptree, goal_lifter, grounder, o),
         static_init=tuple(dict.fromkeys(a for a in init_atoms if not pred_map[a.predicate].fluent)),
         init_span=span(ptree, "init"),
+        cost_metric=pcosts.metric,
     )
+
+
+def with_costs(actions: Sequence[GroundAction], dcosts: DomainCosts, pcosts: ProblemCosts) -> tuple[GroundAction, ...]:
+    """`actions` with the costs of the metric (`costs.ground_cost`; 0 for an action without increase)."""
+    from dataclasses import replace
+
+    out = []
+    for a in actions:
+        terms = dcosts.actions.get(a.name, ())
+        out.append(replace(a, cost=ground_cost(terms, a.args, pcosts.values, a.name) if terms else 0))
+    return tuple(out)
 
 
 def _objects_of(objects, object_types, types, union: tuple[str, ...]) -> list[str]:

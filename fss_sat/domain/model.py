@@ -106,6 +106,10 @@ class GroundAction:
     A disjunctive ground precondition gives several copies with the same name whose
     preconditions are mutually exclusive (at most one is applicable in any state);
     `Task.canonical` maps each copy to the first.
+
+    `cost` is what the action adds to `(total-cost)`, as Fast Downward reads it: 1 for every
+    action of a problem without `(:metric minimize (total-cost))`, else the sum of its
+    `increase` effects (0 where it has none). Features, constraints and samplers ignore it.
     """
 
     name: str
@@ -115,6 +119,7 @@ class GroundAction:
     add: tuple[int, ...]
     delete: tuple[int, ...]
     cond: tuple[GroundEffect, ...] = ()
+    cost: int = 1
 
     def __str__(self) -> str:
         return f"{self.name}({','.join(self.args)})"
@@ -145,6 +150,7 @@ class Task:
     goal: Goal | None = None
     static_init: tuple[Atom, ...] = ()  # true static atoms in `:init` source order
     init_span: tuple[int, int] | None = None  # characters of the `(:init ...)` block in problem_text
+    cost_metric: bool = False  # `(:metric minimize (total-cost))`: `GroundAction.cost` is the file's
     features: tuple[str, ...] = field(init=False)
     index: Mapping[str, int] = field(init=False)
     canonical: tuple[int, ...] = field(init=False)  # per action: index of its first copy (same name)

@@ -34,8 +34,11 @@ PDDL is case-insensitive: the text is lower-cased (ASCII, so every offset stays 
 it is parsed, so keywords such as `(AND ...)` and all names are read in lower case; messages
 quote the source as written.
 
-Refused with the construct's name: numeric, probabilistic, non-deterministic and temporal PDDL
-(`requirements.refuse_unsupported`, and `parse_errors` for what the grammar does not know).
+Action costs (`total-cost`, static cost functions, `increase`, the metric) are read and taken
+out of the tree by `costs.take_costs`, so nothing after parsing sees numeric nodes. Refused with
+the construct's name: numeric PDDL beyond action costs (`costs`), probabilistic,
+non-deterministic and temporal PDDL (`requirements.refuse_unsupported`, and `parse_errors` for
+what the grammar does not know).
 The package's transformers, subclassed to see the detected flags, are in `transformers`.
 """
 
@@ -49,6 +52,7 @@ import threading
 import warnings
 from pathlib import Path
 
+from fss_sat.domain.costs import take_costs
 from fss_sat.domain.lenient import LOWER, NameMap, in_pddl_order, one_parent_per_type
 from fss_sat.domain.parse_errors import error_offset, locate_named, parse_error, word_around
 from fss_sat.domain.requirements import declared_requirements, implied, missing_requirements, refuse_unsupported
@@ -153,7 +157,7 @@ def first_line(exc: BaseException) -> str:
 
 
 def parse(text: str, path: str, kind: str, *, strict: bool = False, domain=None, names: NameMap | None = None):
-    """Return (`pddl` object, positioned Lark tree) for a `kind` in {"domain", "problem"}.
+    """Return (`pddl` object, positioned Lark tree, action costs) for a `kind` in {"domain", "problem"}.
 
     The tree is of the lower-cased text (same offsets) and holds every name as written (lower
     case); the `pddl` object holds names that start with a digit as `names` spells them
@@ -179,6 +183,7 @@ def parse(text: str, path: str, kind: str, *, strict: bool = False, domain=None,
     tree = in_pddl_order(tree, path, kind, strict)
     if kind == "domain":
         tree = one_parent_per_type(tree, path, strict)
+    numeric = take_costs(tree, path, kind, text)
     refuse_unsupported(tree, path)
     declared = declared_requirements(tree)
     if domain is not None:
@@ -203,7 +208,7 @@ def parse(text: str, path: str, kind: str, *, strict: bool = False, domain=None,
     if strict and missing:  # a flag the package itself does not check
         use = missing[0]
         raise PddlError(f"{path}:{use.line}:{use.column}: invalid {kind}: uses {use.name} without declaring it in :requirements")
-    return obj, tree
+    return obj, tree, numeric
 
 
 def _lark_parse(text: str, original: str, path: str, kind: str):

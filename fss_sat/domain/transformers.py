@@ -47,6 +47,15 @@ def _transformer_classes():
             self._extended_requirements = _extend_domain_requirements(self._requirements)
             return dict(requirements=set(self._requirements))
 
+        def types(self, args):
+            """`object`, the root type, is always available: the package drops it as a parent
+            (`a - object`) and then refused `?x - object` and a type declared as `object`."""
+            from pddl.custom_types import name
+
+            out = super().types(args)
+            out["types"].setdefault(name("object"), None)
+            return out
+
         def domain(self, args):  # `Domain` checks typing against the requirements the transformer saw
             return super().domain([*args[:-1], dict(requirements=set(self._requirements)), args[-1]])
 

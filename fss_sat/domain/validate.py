@@ -59,7 +59,10 @@ def _predicate_arities(tree, path: str) -> dict[str, int]:
                 raise PddlError(
                     f"{path}:{name.line}:{name.column}: predicate '{name.name}' declared twice (first at line {first[name.name].line})"
                 )
-            arity[name.name] = len(_unique_variables(skel, path, f"predicate '{name.name}'"))
+            # a repeated parameter name, `(in ?obj ?obj)` (IPC logistics00), only names a position:
+            # Fast Downward reads it, so it is not checked here (actions' parameters are)
+            lists = [c for c in skel.children if getattr(c, "data", None) == "typed_list_variable"]
+            arity[name.name] = len(declared_names(lists[0])) if lists else 0
             first[name.name] = name
     return arity
 
