@@ -71,7 +71,8 @@ def lift_action(tree, lf: Lifter, axioms: Axioms | None = None) -> list[ActionSc
     add, delete, cond = lift_effects(eff_tree, env, names, lf, owner, where, axioms, pos.name, dict(params))
     pre = nnf(read_gd(gd, env, names, lf, owner)) if gd is not None else TRUE
     out = []
-    for hidden, lits in dnf(pre, lf, names, f"{where}: {owner}: precondition"):
+    label = f"{where}: {owner}: precondition"
+    for hidden, lits in dnf_or_axioms(pre, lf, names, label, dict(params), f"{pos.name}@pre.", axioms, where):
         out.append(ActionSchema(pos.name, tuple(params) + hidden, lits, add, delete, cond, n_hidden=len(hidden)))
     return out
 
@@ -168,8 +169,33 @@ def _conj(parts: tuple):
     return Op("and", parts)
 
 
-def lift_derived(tree, lf: Lifter) -> list[DerivedRule]:
-    """The rules of one `derived_predicates` subtree: one per disjunct of its body."""
+def dnf_or_axioms(formula, lf: Lifter, names: Names, label: str, types: dict[str, tuple[str, ...]], base: str,
+                  axioms: Axioms | None, where: str):
+    """The DNF of a precondition or `:derived` body (NNF); past `MAX_DISJUNCTS`, with its
+    outermost `forall`s under its `exists` replaced by negated literals of new derived predicates
+    named `base` and a count (`axiomatise(universal_only=True)`, as Fast Downward's translator
+    compiles universal conditions), whose rules `axioms` collects. Their own bodies are treated the
+    same way, so no exponential limit is left to hit where `forall` is the cause. Without
+    `axioms`, or with no `forall` to replace, the `TooMany` error stands."""
+    try:
+        return dnf(formula, lf, names, label)
+    except TooMany:
+        if axioms is None:
+            raise
+        reduced, found = axiomatise(formula, types, base, universal_only=True)
+        if not found:
+            raise
+    for head, head_params, definition in found:
+        axioms.heads[head.predicate] = head_params
+        for hidden, lits in dnf_or_axioms(definition, lf, Names(head.args), label, dict(head_params),
+                                          f"{head.predicate}.", axioms, where):
+            axioms.rules.append(DerivedRule(head, head_params + hidden, lits, where))
+    return dnf(reduced, lf, names, label)
+
+
+def lift_derived(tree, lf: Lifter, axioms: Axioms | None = None) -> list[DerivedRule]:
+    """The rules of one `derived_predicates` subtree: one per disjunct of its body (`axioms`
+    collects the derived predicates made for a body past the budget, see `dnf_or_axioms`)."""
     from fss_sat.domain.tree import direct_names
 
     skel = child(tree, "atomic_formula_skeleton")
@@ -187,7 +213,8 @@ def lift_derived(tree, lf: Lifter) -> list[DerivedRule]:
     names = Names(env)
     body = nnf(read_gd(child(tree, "gd"), env, names, lf, owner, check=True))
     head = LiftedAtom(pos.name, tuple(v for v, _ in head_vars))
-    return [DerivedRule(head, tuple(head_vars) + hidden, lits, where) for hidden, lits in dnf(body, lf, names, where)]
+    disjuncts = dnf_or_axioms(body, lf, names, where, dict(head_vars), f"{pos.name}@{pos.line}.", axioms, where)
+    return [DerivedRule(head, tuple(head_vars) + hidden, lits, where) for hidden, lits in disjuncts]
 
 
 def lift_goal(tree, lf: Lifter) -> list[Disjunct]:

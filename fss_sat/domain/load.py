@@ -267,7 +267,7 @@ def _lift(dtree, lifter: Lifter, axioms: Axioms | None = None):
             pos = direct_names(a)[0]
             action_pos[pos.name] = f"{lifter.path}:{pos.line}:{pos.column}"
             schemas.extend(lift_action(a, lifter, axioms))
-        rules = [r for d in subtrees(dtree, "derived_predicates") for r in lift_derived(d, lifter)] + axioms.rules
+        rules = [r for d in subtrees(dtree, "derived_predicates") for r in lift_derived(d, lifter, axioms)] + axioms.rules
     except RecursionError:
         raise PddlError(f"{lifter.path}:1:1: domain is nested too deeply to normalise") from None
     return schemas, rules, action_pos

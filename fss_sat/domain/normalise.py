@@ -162,7 +162,8 @@ def free_variables(f: Formula) -> set[str]:
 Axiom = tuple[LiftedAtom, Params, Formula]  # head, its typed parameters, its definition
 
 
-def axiomatise(f: Formula, types: Mapping[str, tuple[str, ...]], base: str) -> tuple[Formula, list[Axiom]]:
+def axiomatise(f: Formula, types: Mapping[str, tuple[str, ...]], base: str, *,
+               universal_only: bool = False) -> tuple[Formula, list[Axiom]]:
     """`f` (in NNF) with each outermost quantified subformula replaced by a literal of a new
     predicate, and `(head, head parameters, definition)` of each, as Fast Downward's axioms.
 
@@ -170,18 +171,34 @@ def axiomatise(f: Formula, types: Mapping[str, tuple[str, ...]], base: str) -> t
     `(not (A v...))` with `A` defined by `(exists ?x (not g))`; `v...` are its free variables,
     in the order of `types` (which gives their types); `A` is `base` and a count. A
     subformula whose free variables `types` does not type is kept as it is.
+
+    `universal_only` keeps every `exists` (its variables stay hidden parameters of the
+    disjuncts, so they are typed for what lies below) and replaces the outermost `forall`s
+    under them: this is what a precondition or a `:derived` body needs, whose own top-level
+    `exists` would otherwise become a predicate defined by itself.
     """
     found: list[Axiom] = []
+    scope = dict(types)
 
     def walk(g: Formula) -> Formula:
         if isinstance(g, Lit):
             return g
         if isinstance(g, Op):
             return Op(g.kind, tuple(walk(p) for p in g.parts))
+        if universal_only and g.kind == "exists":
+            saved = {v: scope.get(v) for v, _ in g.params}
+            scope.update(g.params)
+            body = walk(g.body)
+            for v, t in saved.items():
+                if t is None:
+                    del scope[v]
+                else:
+                    scope[v] = t
+            return Quant("exists", g.params, body)
         free = free_variables(g)
-        if not free <= set(types):
+        if not free <= set(scope):
             return g
-        params = tuple((v, types[v]) for v in types if v in free)
+        params = tuple((v, scope[v]) for v in scope if v in free)
         head = LiftedAtom(f"{base}{len(found) + 1}", tuple(v for v, _ in params))
         if g.kind == "exists":
             found.append((head, params, g))
