@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fss_sat import PddlError, StateSpace, load_task
+from fss_sat import GroundingError, PddlError, StateSpace, load_task
 from fss_sat.errors import GroundingError
 
 ADL = Path(__file__).resolve().parent / "data" / "adl"
@@ -519,7 +519,9 @@ def test_an_exponential_precondition_is_refused_with_its_position():
                   " :effect (and (p a) (q a) (r a))))")
     dom = dom.replace("(:types t)", "(:types t) (:constants a - t)")
     prob = "(define (problem q) (:domain d) (:objects b c e f g h i - t) (:init) (:goal (p a)))"
-    with pytest.raises(PddlError, match=r"<domain string>:3:11: action 'go': precondition: the formula has more than 1024 disjuncts"):
+    # past the lifted budget the `forall` becomes a derived predicate (an axiom), but derived atoms
+    # are compiled into ground preconditions, where the 3^8 cases are still too many
+    with pytest.raises(GroundingError, match=r"<domain string>:3:11: action go\(\): precondition has more than 20000 exclusive cases$"):
         load_task(dom, prob)
 
 

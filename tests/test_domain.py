@@ -138,7 +138,8 @@ def test_missing_file_raises_input_error():
 @pytest.mark.parametrize(
     "name,pattern",
     [
-        ("unsupported_numeric.pddl", r"unsupported_numeric\.pddl:\d+:\d+: numeric fluents \(:functions\) are not supported"),
+        ("unsupported_numeric.pddl", r"unsupported_numeric\.pddl:9:29: action 'wash': numeric effect \(increase \(cost \?x\) 1\) "
+                                     r"is not supported: only action costs"),
     ],
 )
 def test_unsupported_constructs_are_named(name, pattern):

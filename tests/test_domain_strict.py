@@ -125,8 +125,6 @@ def test_two_actions_with_one_name_are_refused(tmp_path):
         (":parameters (?x - block ?y - block)\n    :precondition (and (holding",
          ":parameters (?x - block ?x - block)\n    :precondition (and (holding",
          r":\d+:\d+: action 'stack' declares parameter \?x twice"),
-        ("(on ?x - block ?y - block)", "(on ?x - block ?x - block)",
-         r":5:\d+: predicate 'on' declares parameter \?x twice"),
         ("(and (clear ?x) (ontable ?x) (handempty))", "(and (clear ?x) (floating ?x) (handempty))",
          r":13:\d+: action 'pick-up' uses undeclared predicate 'floating'"),
     ],

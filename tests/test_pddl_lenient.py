@@ -274,8 +274,9 @@ def test_a_digit_name_next_to_another_error_reports_that_error():
     text = (LENIENT / "bw_p03_digit_names.pddl").read_text().replace("(ontable 10))))", "(ontable 10)))))")
     with pytest.raises(PddlError, match=r"<problem string>:\d+:\d+: malformed problem: unexpected token '\)'"):
         load_task(BW_DOMAIN, text)
-    init = (LENIENT / "bw_p03_digit_names.pddl").read_text().replace("    (handempty))", "    (handempty)\n    (= (moves) 0))")
-    with pytest.raises(PddlError, match=r"<problem string>:14:5: numeric initial values \(= \.\.\.\) are not supported$"):
+    init = (LENIENT / "bw_p03_digit_names.pddl").read_text().replace("    (handempty))", "    (handempty)\n    (= (moves) 0.5))")
+    with pytest.raises(PddlError, match=r"<problem string>:14:16: initial value of \(moves\) is 0\.5: only non-negative "
+                                        r"integers are supported \(as in Fast Downward\)$"):
         load_task(BW_DOMAIN, init)
 
 
@@ -369,19 +370,19 @@ _PICK_UP_EFFECT = "(holding ?x)))\n\n  (:action put-down"
         (_PICK_UP_EFFECT, "(oneof (holding ?x) (handempty))))\n\n  (:action put-down", "domain",
          r":17:18: non-deterministic effects \(oneof\) are not supported$"),
         (_PICK_UP_EFFECT, "(holding ?x) (increase (moves) 1)))\n\n  (:action put-down", "domain",
-         r":17:31: numeric effects \(increase\) are not supported$"),
-        ("(holding ?x - block))", "(holding ?x - block))\n  (:functions (moves))", "domain",
-         r":10:3: numeric fluents \(:functions\) are not supported$"),
+         r":17:31: action 'pick-up': numeric effect \(increase \(moves\) 1\) is not supported: only action costs, .*"),
+        (_PICK_UP_EFFECT, "(holding ?x) (decrease (total-cost) 1)))\n\n  (:action put-down", "domain",
+         r":17:31: action 'pick-up': numeric effect \(decrease \(total-cost\) 1\) is not supported: only action costs, .*"),
         ("(and (clear ?x) (ontable ?x) (handempty))", "(and (clear ?x) (ontable ?x) (handempty) (> (moves) 2))", "domain",
-         r":13:60: numeric comparisons \(>\) are not supported$"),
+         r":13:60: numeric condition \(> \(moves\) 2\) is not supported: only action costs, .*"),
         ("  (:action put-down", "  (:durative-action put-down", "domain",
          r":19:3: durative actions \(:durative-action\) are not supported$"),
         ("(:requirements :strips :typing)", "(:requirements :strips :typing :durative-actions)", "domain",
          r":2:34: requirement ':durative-actions' is not supported$"),
-        ("      (ontable c))))", "      (ontable c)))\n  (:metric minimize (total-cost)))", "problem",
-         r":18:3: plan metrics \(:metric\) are not supported$"),
-        ("    (handempty))", "    (handempty)\n    (= (moves) 0))", "problem",
-         r":13:5: numeric initial values \(= \.\.\.\) are not supported$"),
+        ("      (ontable c))))", "      (ontable c)))\n  (:metric maximize (total-cost)))", "problem",
+         r":18:3: metric \(:metric maximize \(total-cost\)\) is not supported: only \(:metric minimize \(total-cost\)\) is$"),
+        ("    (handempty))", "    (handempty)\n    (= (moves) 0) (= (moves) 1))", "problem",
+         r":13:19: conflicting initial values for \(moves\): 0 and 1$"),
     ],
 )
 def test_numeric_probabilistic_and_temporal_constructs_are_named(tmp_path, old, new, where, message):

@@ -1,0 +1,98 @@
+"""PDDL that Fast Downward reads and the `pddl` package refused, against FD's own state space.
+
+- `object` declared as a type (IPC tidybot) and used as a parameter type (IPC assembly);
+- a predicate declared with a repeated parameter name, `(in ?obj ?obj)` (IPC logistics00);
+- a precondition and a `:derived` body whose DNF is past `MAX_DISJUNCTS`: their universal
+  conditions become derived predicates (axioms), as FD's translator compiles them. (Derived
+  atoms are then compiled into ground preconditions, where the ground budget still applies.)
+
+Each loads, and its BFS-reachable states equal those of FD's SAS+ task, state by state.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fd_oracle
+from fss_sat import StateSpace, compile_task, load_task
+from fss_sat.domain.normalise import MAX_DISJUNCTS
+
+TIDY = """(define (domain tidy)
+ (:requirements :typing)
+ (:types robot cart object location)
+ (:predicates (at ?o - object ?l - location) (holding ?r - robot ?o - object) (free ?r - robot)
+              (in ?obj ?obj) (seen ?x - object))
+ (:action pick :parameters (?r - robot ?o - object ?l - location)
+   :precondition (and (at ?o ?l) (free ?r))
+   :effect (and (holding ?r ?o) (not (at ?o ?l)) (not (free ?r)) (in ?o ?l)))
+ (:action drop :parameters (?r - robot ?o - object ?l - location)
+   :precondition (holding ?r ?o)
+   :effect (and (at ?o ?l) (not (holding ?r ?o)) (free ?r) (seen ?o))))
+"""
+TIDY_P = """(define (problem t1) (:domain tidy)
+ (:objects pr2 - robot o1 o2 - object l1 l2 - location)
+ (:init (free pr2) (at o1 l1) (at o2 l2))
+ (:goal (at o1 l2)))
+"""
+
+N_ITEMS = 11  # (forall (?x) (or (a ?x) (b ?x))) has 2^11 disjuncts, past MAX_DISJUNCTS
+WIDE = """(define (domain wide)
+ (:requirements :adl :derived-predicates)
+ (:types item)
+ (:predicates (a ?x - item) (b ?x - item) (done) (ready))
+ (:derived (ready) (forall (?x - item) (or (a ?x) (not (b ?x)))))
+ (:action flip-a :parameters (?x - item) :precondition (not (done)) :effect (and (a ?x) (not (b ?x))))
+ (:action flip-b :parameters (?x - item) :precondition (not (done)) :effect (and (b ?x) (not (a ?x))))
+ (:action finish :parameters ()
+   :precondition (forall (?x - item) (or (a ?x) (b ?x)))
+   :effect (done))
+ (:action check :parameters () :precondition (ready) :effect (not (done))))
+"""
+
+
+def _wide_problem(n: int) -> str:
+    items = " ".join(f"i{k}" for k in range(n))
+    return f"(define (problem w) (:domain wide) (:objects {items} - item) (:init) (:goal (done)))"
+
+
+def _fd_states(dtext: str, ptext: str, task) -> np.ndarray:
+    with tempfile.TemporaryDirectory() as tmp:
+        d, p = Path(tmp) / "domain.pddl", Path(tmp) / "problem.pddl"
+        d.write_text(dtext)
+        p.write_text(ptext)
+        sas = fd_oracle.translate(d, p, Path(tmp) / "fd")
+    return fd_oracle.to_features(sas, task, fd_oracle.reachable(sas))
+
+
+def _rows(bits: np.ndarray) -> set[bytes]:
+    return {np.packbits(r).tobytes() for r in np.asarray(bits, dtype=bool)}
+
+
+@pytest.mark.oracle
+@pytest.mark.parametrize("name,dtext,ptext", [("tidy", TIDY, TIDY_P), ("wide", WIDE, _wide_problem(N_ITEMS))])
+def test_reachable_states_equal_fast_downwards(name, dtext, ptext):
+    task = load_task(dtext, ptext)
+    ours = StateSpace.build(task).bit_matrix()
+    fd = _fd_states(dtext, ptext, task)
+    assert _rows(ours) == _rows(fd)
+    assert compile_task(task).n_features == task.n_features
+
+
+def test_object_is_the_root_type_and_a_repeated_predicate_parameter_names_a_position():
+    task = load_task(TIDY, TIDY_P)
+    # ?o - object ranges over every object, as in FD (object is the root of the hierarchy)
+    assert "at(pr2,l1)" in task.features and "seen(l2)" in task.features
+    assert task.predicate("in").arity == 2
+    assert sum(f.startswith("in(") for f in task.features) == len(task.objects) ** 2
+
+
+def test_past_the_dnf_budget_the_universal_conditions_become_derived_predicates():
+    assert 2 ** N_ITEMS > MAX_DISJUNCTS
+    task = load_task(WIDE, _wide_problem(N_ITEMS))
+    made = [p.name for p in task.predicates if p.derived and "@" in p.name]
+    assert made and all(p.startswith(("finish@pre.", "ready@")) for p in made)
+    assert not any("@" in f for f in task.features)  # derived atoms stay out of the features
