@@ -43,10 +43,10 @@ N_ITEMS = 11  # (forall (?x) (or (a ?x) (b ?x))) has 2^11 disjuncts, past MAX_DI
 WIDE = """(define (domain wide)
  (:requirements :adl :derived-predicates)
  (:types item)
- (:predicates (a ?x - item) (b ?x - item) (done) (ready))
+ (:predicates (a ?x - item) (b ?x - item) (movable ?x - item) (done) (ready))
  (:derived (ready) (forall (?x - item) (or (a ?x) (not (b ?x)))))
- (:action flip-a :parameters (?x - item) :precondition (not (done)) :effect (and (a ?x) (not (b ?x))))
- (:action flip-b :parameters (?x - item) :precondition (not (done)) :effect (and (b ?x) (not (a ?x))))
+ (:action flip-a :parameters (?x - item) :precondition (and (movable ?x) (not (done))) :effect (and (a ?x) (not (b ?x))))
+ (:action flip-b :parameters (?x - item) :precondition (and (movable ?x) (not (done))) :effect (and (b ?x) (not (a ?x))))
  (:action finish :parameters ()
    :precondition (forall (?x - item) (or (a ?x) (b ?x)))
    :effect (done))
@@ -55,8 +55,10 @@ WIDE = """(define (domain wide)
 
 
 def _wide_problem(n: int) -> str:
+    """Two movable items, the others fixed with `a` true: a few states, a wide formula."""
     items = " ".join(f"i{k}" for k in range(n))
-    return f"(define (problem w) (:domain wide) (:objects {items} - item) (:init) (:goal (done)))"
+    init = "(movable i0) (movable i1) " + " ".join(f"(a i{k})" for k in range(2, n))
+    return f"(define (problem w) (:domain wide) (:objects {items} - item) (:init {init}) (:goal (done)))"
 
 
 def _fd_states(dtext: str, ptext: str, task) -> np.ndarray:
@@ -73,7 +75,8 @@ def _rows(bits: np.ndarray) -> set[bytes]:
 
 
 @pytest.mark.oracle
-@pytest.mark.parametrize("name,dtext,ptext", [("tidy", TIDY, TIDY_P), ("wide", WIDE, _wide_problem(N_ITEMS))])
+@pytest.mark.parametrize("name,dtext,ptext", [("tidy", TIDY, TIDY_P),
+                                              pytest.param("wide", WIDE, _wide_problem(N_ITEMS), marks=pytest.mark.slow)])
 def test_reachable_states_equal_fast_downwards(name, dtext, ptext):
     task = load_task(dtext, ptext)
     ours = StateSpace.build(task).bit_matrix()
@@ -90,6 +93,7 @@ def test_object_is_the_root_type_and_a_repeated_predicate_parameter_names_a_posi
     assert sum(f.startswith("in(") for f in task.features) == len(task.objects) ** 2
 
 
+@pytest.mark.slow
 def test_past_the_dnf_budget_the_universal_conditions_become_derived_predicates():
     assert 2 ** N_ITEMS > MAX_DISJUNCTS
     task = load_task(WIDE, _wide_problem(N_ITEMS))
