@@ -29,7 +29,7 @@ import pytest
 from conftest import DATA, ROOT, problem_paths, shipped_problems, task
 from fss_sat import load_task
 from fss_sat.domain import GroundAction, Task
-from fss_sat.domain import load as L
+from fss_sat.domain import ground_schemas as L
 from fss_sat.domain.ground import relaxed_exploration, relaxed_prune
 from fss_sat.errors import FssSatError
 
@@ -343,7 +343,7 @@ def _both_paths(domain, problem) -> tuple[Task, Task]:
     out = []
     for reachable_only in (True, False):
         fast = load_task(domain, problem, reachable_only=reachable_only)
-        with mock.patch.object(L, "_ARITHMETIC", False):
+        with mock.patch.object(L, "ARITHMETIC", False):
             slow = load_task(domain, problem, reachable_only=reachable_only)
         assert fast.actions == slow.actions, fast.name
         out.append(fast)

@@ -40,7 +40,7 @@ def _derived_table(task: Task) -> dict[str, Any]:
 
     from fss_sat.domain.derived import DerivedTable
     from fss_sat.domain.instantiate import Grounder
-    from fss_sat.domain.load import _lift
+    from fss_sat.domain.stages import lift_domain
     from fss_sat.domain.normalise import Lifter
     from fss_sat.domain.parse import parse
     from fss_sat.domain.tree import names_under
@@ -58,7 +58,7 @@ def _derived_table(task: Task) -> dict[str, Any]:
         lambda atom: None if atom.predicate in fluent or atom.predicate in names or atom.predicate == "="
         else Atom(atom.predicate, atom.args) in task.static_atoms,
     )
-    _, rules, _ = _lift(dtree, lifter)
+    _, rules, _ = lift_domain(dtree, lifter)
     grounder = Grounder(task.objects, task.object_types, task.types, fluent, {a: i for i, a in enumerate(task.atoms)},
                         task.static_atoms)
     table = DerivedTable(rules, grounder, derived)

@@ -15,6 +15,8 @@ def add_task_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("domain", metavar="DOMAIN", help="PDDL domain file, or a shipped domain name (tables; see fss-sat domains)")
     p.add_argument("problem", metavar="PROBLEM", help="PDDL problem file, or a shipped problem name (p01)")
     add_strict_arg(p)
+    p.add_argument("--timings", action="store_true",
+                   help="print the seconds of each loading stage (read, parse, ..., ground) to stderr")
 
 
 def add_strict_arg(p: argparse.ArgumentParser) -> None:
@@ -28,7 +30,16 @@ def add_strict_arg(p: argparse.ArgumentParser) -> None:
 def task_from(args: argparse.Namespace) -> Task:
     from fss_sat.domain import load_task
 
-    return load_task(args.domain, args.problem, strict=getattr(args, "strict", False))
+    task = load_task(args.domain, args.problem, strict=getattr(args, "strict", False))
+    if getattr(args, "timings", False):
+        sys.stderr.write(format_timings(task.timings))
+    return task
+
+
+def format_timings(timings) -> str:
+    """`timings: read 0.001 s, parse 0.012 s, ...` and the total, one line."""
+    parts = ", ".join(f"{k} {v:.3f} s" for k, v in timings.items())
+    return f"timings: {parts}; total {sum(timings.values()):.3f} s\n"
 
 
 def print_json(obj: object) -> None:

@@ -151,6 +151,7 @@ class Task:
     static_init: tuple[Atom, ...] = ()  # true static atoms in `:init` source order
     init_span: tuple[int, int] | None = None  # characters of the `(:init ...)` block in problem_text
     cost_metric: bool = False  # `(:metric minimize (total-cost))`: `GroundAction.cost` is the file's
+    timings: Mapping[str, float] = field(default_factory=dict, repr=False)  # seconds per `load_task` stage
     features: tuple[str, ...] = field(init=False)
     index: Mapping[str, int] = field(init=False)
     canonical: tuple[int, ...] = field(init=False)  # per action: index of its first copy (same name)
