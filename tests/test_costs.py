@@ -146,3 +146,23 @@ def test_a_cost_that_init_does_not_set_is_a_grounding_error(tmp_path):
     # without the metric the cost is 1 and the missing value is never asked for (as in FD)
     ptext = PROBLEM.replace("(= (length z x) 7) ", "").replace("(:metric minimize (total-cost))", "")
     assert {a.cost for a in load_task(DOMAIN, ptext).actions} == {1}
+
+
+def test_features_json_exposes_the_costs_and_timings_name_every_stage(tmp_path, capsys):
+    import json
+
+    from fss_sat.cli import main
+
+    d, p = tmp_path / "domain.pddl", tmp_path / "problem.pddl"
+    d.write_text(DOMAIN)
+    p.write_text(PROBLEM)
+    assert main(["features", str(d), str(p), "--json", "--timings"]) == 0
+    out, err = capsys.readouterr()
+    data = json.loads(out)
+    task = load_task(d, p)
+    assert data["features"] == list(task.features) and data["cost_metric"] is True
+    assert {(a["name"], tuple(a["args"])): a["cost"] for a in data["actions"]} == {(a.name, a.args): a.cost
+                                                                                  for a in task.actions}
+    assert list(task.timings) == ["read", "parse", "declare", "lift", "facts", "ground", "assemble"]
+    assert all(v >= 0 for v in task.timings.values())
+    assert err.startswith("timings: read ") and "ground" in err and err.count("\n") == 1

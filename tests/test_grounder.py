@@ -114,7 +114,8 @@ def _data_pairs() -> list[tuple[Path, Path]]:
         return m.group(1).lower() if m else None
 
     out = []
-    for folder in sorted({p.parent for p in DATA.rglob("*.pddl")}):
+    ipc_dev = DATA / "ipc_dev"  # the IPC problems: test_ipc_dev.py (their cross products are huge)
+    for folder in sorted({p.parent for p in DATA.rglob("*.pddl")} - {p.parent for p in ipc_dev.rglob("*.pddl")}):
         texts = {p: p.read_text(errors="replace") for p in sorted(folder.glob("*.pddl"))}
         domains = {p: name(x, "domain") for p, x in texts.items() if re.search(r"\(\s*define\s*\(\s*domain", x, re.I)}
         for p, x in texts.items():
