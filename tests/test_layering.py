@@ -162,3 +162,25 @@ def test_the_walker_sees_known_edges():
     assert ("fss_sat.domain.load" in {t for t, _ in graph["fss_sat.domain"]})
     assert "fss_sat.domain" in {t for t, _ in graph["fss_sat.statespace"]}
     assert "fss_sat.errors" in {t for t, _ in graph["fss_sat.features"]}
+
+
+# the parsing stage: the only modules that import Lark (everything after it reads fss_sat.domain.ast)
+PARSING_STAGE = {"fss_sat.domain.parse", "fss_sat.domain.parse_errors", "fss_sat.domain.transformers"}
+
+
+def test_only_the_parsing_stage_imports_lark():
+    seen = set()
+    for module, path in MODULES.items():
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            if any(n.split(".")[0] == "lark" for n in names):
+                seen.add(module)
+    assert seen and seen <= PARSING_STAGE, sorted(seen - PARSING_STAGE)
+
+
+def test_load_task_is_a_thin_driver():
+    """`load_task` stays a driver over `fss_sat.domain.stages` (issue: under 60 lines)."""
+    tree = ast.parse(MODULES["fss_sat.domain.load"].read_text())
+    fn = next(n for n in tree.body if isinstance(n, ast.FunctionDef) and n.name == "load_task")
+    assert fn.end_lineno - fn.lineno + 1 < 60

@@ -4,7 +4,7 @@ IPC files since 2008 declare `(:functions (total-cost) - number ...)`, set stati
 functions in `:init` (`(= (road-length a b) 5)`), add to the total with
 `(increase (total-cost) N)` or `(increase (total-cost) (road-length ?from ?to))` in an
 action's effect, and ask for `(:metric minimize (total-cost))`. `take_costs` reads exactly that,
-removes it from the tree, so that nothing after parsing (the `pddl` package's transformer,
+takes it out of the tree (a new tree: nodes are immutable), so that nothing after parsing (the `pddl` package's transformer,
 validation, lifting) sees numeric nodes, and refuses any other numeric construct (a fluent
 that actions change, `decrease`/`assign`/`scale-up`, numeric conditions, arithmetic in a cost,
 another metric, a fractional or negative value) with a one-line `PddlError` naming the construct
@@ -18,6 +18,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 
+from fss_sat.domain.ast import Leaf, Node
 from fss_sat.domain.tree import child_tree, declared_names, direct_names, node_position, subtrees
 from fss_sat.errors import GroundingError, PddlError
 
@@ -52,34 +53,30 @@ class ProblemCosts:
     metric: bool = False
 
 
-def take_costs(tree, path: str, kind: str, original: str = "") -> DomainCosts | ProblemCosts:
-    """Read the action-cost constructs of a domain or problem `tree` and remove them from it
-    (in place: the tree is this parse's own). `original`, the source as written, is quoted in
-    messages. Raises `PddlError` at the first numeric construct beyond action costs."""
+def take_costs(tree: Node, path: str, kind: str, original: str = "") -> tuple[Node, DomainCosts | ProblemCosts]:
+    """The domain or problem `tree` without its action-cost constructs, and what they say.
+    `original`, the source as written, is quoted in messages. Raises `PddlError` at the first
+    numeric construct beyond action costs."""
     refuse_numeric_conditions(tree, path, original)
-    if kind == "domain":
-        return _domain_costs(tree, path, original)
-    return _problem_costs(tree, path, original)
+    changes: dict[int, list] = {}
+    costs = (_domain_costs if kind == "domain" else _problem_costs)(tree, path, original, changes)
+    return tree.edit(changes), costs
 
 
 def refuse_numeric_conditions(tree, path: str, original: str = "") -> None:
     """`PddlError` at the first numeric comparison in a precondition, goal or effect condition."""
-    from lark import Tree
-
-    for node in tree.iter_subtrees_topdown():
-        if node.data == "gd" and any(isinstance(c, Tree) and c.data == "f_exp" for c in node.children):
+    for node in tree.subtrees("gd"):
+        if any(isinstance(c, Node) and c.data == "f_exp" for c in node.children):
             raise PddlError(f"{_at(path, node)}: numeric condition {_quote(node, original)} is not supported: {_ONLY}")
 
 
-def _domain_costs(tree, path: str, original: str) -> DomainCosts:
-    from lark import Token
-
+def _domain_costs(tree: Node, path: str, original: str, changes: dict[int, list]) -> DomainCosts:
     functions: dict[str, int] = {}
     for section in subtrees(tree, "functions"):
         skeletons = subtrees(section, "f_typed_list_atomic_function_skeleton")
         for tl in skeletons:
             for c in tl.children:
-                if isinstance(c, Token) and c.type != "TYPE_SEP" and c.value.lower() != "number":
+                if isinstance(c, Leaf) and c.type != "TYPE_SEP" and c.value.lower() != "number":
                     raise PddlError(f"{path}:{c.line}:{c.column}: object fluents (functions of type '{c.value}') "
                                     f"are not supported: {_ONLY}")
         for skel in subtrees(section, "atomic_function_skeleton"):
@@ -88,7 +85,8 @@ def _domain_costs(tree, path: str, original: str) -> DomainCosts:
                 raise PddlError(f"{path}:{name.line}:{name.column}: function '{name.name}' declared twice")
             params = child_tree(skel, "typed_list_variable")
             functions[name.name] = len(declared_names(params)) if params is not None else 0
-    tree.children = [c for c in tree.children if getattr(c, "data", None) != "functions"]
+    if subtrees(tree, "functions"):
+        changes[id(tree)] = [c for c in tree.children if getattr(c, "data", None) != "functions"]
 
     actions: dict[str, tuple[CostTerm, ...]] = {}
     for action in subtrees(tree, "action_def"):
@@ -96,6 +94,7 @@ def _domain_costs(tree, path: str, original: str) -> DomainCosts:
         params = child_tree(child_tree(action, "action_parameters"), "typed_list_variable")
         position = {v.name: i for i, v in enumerate(declared_names(params))} if params is not None else {}
         terms: list[CostTerm] = []
+        taken: set[int] = set()
         for effect in subtrees(action, "effect"):
             kept = []
             for c in effect.children:
@@ -107,9 +106,12 @@ def _domain_costs(tree, path: str, original: str) -> DomainCosts:
                     raise PddlError(f"{_at(path, num)}: action '{aname}': {_quote(num, original)} inside forall is "
                                     f"not supported: {_ONLY}")
                 terms.append(_cost_term(num, path, original, aname, position, functions))
+                taken.add(id(num))
             if len(kept) != len(effect.children):
-                effect.children = kept if any(getattr(c, "type", None) == "AND" for c in kept) else _empty_and(effect)
+                changes[id(effect)] = kept if any(getattr(c, "type", None) == "AND" for c in kept) else _empty_and(effect)
         for node in subtrees(action, "num_effect"):  # under `when`: conditional costs
+            if id(node) in taken:
+                continue
             raise PddlError(f"{_at(path, node)}: action '{aname}': {_quote(node, original)} inside when is not "
                             f"supported: {_ONLY}")
         if terms:
@@ -135,24 +137,18 @@ def _num_effect(node):
 def _empty_and(effect) -> list:
     """The children of `(and)`, positioned where `effect` was: what remains of an effect that
     was one increase."""
-    from lark import Token
-
-    line, col = node_position(effect)
-    return [Token("LPAR", "(", line=line, column=col), Token("AND", "and", line=line, column=col),
-            Token("RPAR", ")", line=line, column=col)]
+    return [Leaf.at("LPAR", "(", effect), Leaf.at("AND", "and", effect), Leaf.at("RPAR", ")", effect)]
 
 
 def _cost_term(num, path: str, original: str, aname: str, position: Mapping[str, int],
                functions: Mapping[str, int]) -> CostTerm:
     """The `CostTerm` of one `num_effect`, refused unless it is `(increase (total-cost) X)` with
     X a non-negative integer or a static function term over parameters and constants."""
-    from lark import Token
-
     where = _at(path, num)
     op = num.children[1]
     head = child_tree(num, "f_head")
     target = direct_names(head)[0].name if head is not None and direct_names(head) else ""
-    if not (isinstance(op, Token) and op.type == "INCREASE") or target != TOTAL_COST or _head_args(head):
+    if not (isinstance(op, Leaf) and op.type == "INCREASE") or target != TOTAL_COST or _head_args(head):
         raise PddlError(f"{where}: action '{aname}': numeric effect {_quote(num, original)} is not supported: {_ONLY}")
     amount = child_tree(num, "f_exp")
     literal = child_tree(amount, "num_literal")
@@ -181,30 +177,26 @@ def _cost_term(num, path: str, original: str, aname: str, position: Mapping[str,
 
 def _head_args(head) -> list[tuple[str, str, object]]:
     """The arguments of an `f_head`: ("variable" | "constant", lower-case name, node)."""
-    from lark import Token, Tree
-
     out = []
     for c in head.children[2:-1] if head is not None else ():
-        if isinstance(c, Token) and c.type == "NAME":
+        if isinstance(c, Leaf) and c.type == "NAME":
             out.append(("variable", c.value.lower(), c))
-        elif isinstance(c, Tree) and c.data == "constant":
+        elif isinstance(c, Node) and c.data == "constant":
             out.append(("constant", c.children[0].value.lower(), c.children[0]))
     return out
 
 
-def _problem_costs(tree, path: str, original: str) -> ProblemCosts:
-    from lark import Token
-
+def _problem_costs(tree: Node, path: str, original: str, changes: dict[int, list]) -> ProblemCosts:
     values: dict[tuple[str, tuple[str, ...]], int] = {}
     for init in subtrees(tree, "init"):
         kept = []
         for el in init.children:
             if not (getattr(el, "data", None) == "init_el"
-                    and any(isinstance(c, Token) and c.type == "EQUAL_OP" for c in el.children)):
+                    and any(isinstance(c, Leaf) and c.type == "EQUAL_OP" for c in el.children)):
                 kept.append(el)
                 continue
             term = child_tree(el, "basic_function_term")
-            words = [c.value.lower() for c in term.children if isinstance(c, Token) and c.type == "NAME"]
+            words = [c.value.lower() for c in term.children if isinstance(c, Leaf) and c.type == "NAME"]
             key = (words[0], tuple(words[1:]))
             value = _integer(child_tree(el, "num_literal").children[0], path, original,
                              f"initial value of {_quote(term, original)}")
@@ -212,19 +204,21 @@ def _problem_costs(tree, path: str, original: str) -> ProblemCosts:
                 raise PddlError(f"{_at(path, el)}: conflicting initial values for {_quote(term, original)}: "
                                 f"{values[key]} and {value}")
             values[key] = value
-        init.children = kept
+        if len(kept) != len(init.children):
+            changes[id(init)] = kept
     metric = False
     for spec in subtrees(tree, "metric_spec"):
         how = spec.children[2]
         body = child_tree(spec, "metric_f_exp")
         term = child_tree(body, "basic_function_term") if body is not None and len(body.children) == 1 else None
-        words = [c.value.lower() for c in term.children if isinstance(c, Token)
+        words = [c.value.lower() for c in term.children if isinstance(c, Leaf)
                  and c.type == "NAME"] if term is not None else []
-        if not (isinstance(how, Token) and how.type == "MINIMIZE") or words != [TOTAL_COST]:
+        if not (isinstance(how, Leaf) and how.type == "MINIMIZE") or words != [TOTAL_COST]:
             raise PddlError(f"{_at(path, spec)}: metric {_quote(spec, original)} is not supported: only "
                             "(:metric minimize (total-cost)) is")
         metric = True
-    tree.children = [c for c in tree.children if getattr(c, "data", None) != "metric_spec"]
+    if metric:
+        changes[id(tree)] = [c for c in tree.children if getattr(c, "data", None) != "metric_spec"]
     return ProblemCosts(MappingProxyType(values), metric)
 
 

@@ -51,15 +51,15 @@ def static_truth(init: Sequence[tuple[str, tuple[str, ...]]], static: frozenset[
 
 def init_facts(tree):
     """(predicate, args, line, column) of every positive `:init` atom, in source order."""
-    from lark import Token
+    from fss_sat.domain.ast import Leaf
 
     out = []
     for init in subtrees(tree, "init"):
         for lit in subtrees(init, "literal_name"):
-            if any(isinstance(c, Token) and c.type == "NOT" for c in lit.children):
+            if any(isinstance(c, Leaf) and c.type == "NOT" for c in lit.children):
                 continue  # dropped with a warning (closed world)
             for node in subtrees(lit, "atomic_formula_name"):
-                names = [c for c in node.children if isinstance(c, Token) and c.type == "NAME"]
+                names = [c for c in node.children if isinstance(c, Leaf) and c.type == "NAME"]
                 out.append((names[0].value.lower(), [c.value.lower() for c in names[1:]], names[0].line, names[0].column))
     return out
 
@@ -68,14 +68,14 @@ def goal_facts(tree):
     """(predicate, args, line, column) of every goal atom over objects (not `=`), in source order.
 
     Atoms with quantified variables are checked when the goal is normalised."""
-    from lark import Token
+    from fss_sat.domain.ast import Leaf
 
     out = []
     for goal in subtrees(tree, "goal"):
         for node in subtrees(goal, "atomic_formula_term"):
             head = node.children[1]
             terms = node.children[2:-1]
-            if head.type == "EQUAL_OP" or any(isinstance(t, Token) for t in terms):
+            if head.type == "EQUAL_OP" or any(isinstance(t, Leaf) for t in terms):
                 continue
             args = [t.children[0].value.lower() for t in terms]
             out.append((head.value.lower(), args, head.line, head.column))

@@ -46,16 +46,16 @@ def in_pddl_order(tree, path: str, kind: str, strict: bool):
     A section given twice or a required one missing is a `PddlError`; sections out of order
     warn once (an error under `strict`). The subtrees keep their source positions.
     """
-    from lark import Tree
+    from fss_sat.domain.ast import Node
 
     order = _ORDER[kind]
     rank = {rule: i for i, (rule, _) in enumerate(order)}
     keyword = dict(order)
     lead = 3  # LPAR DEFINE domain_def / problem_def
     children = tree.children
-    sections = [c for c in children[lead:] if isinstance(c, Tree) and c.data in rank]
-    rest = [c for c in children[lead:] if not (isinstance(c, Tree) and c.data in rank)]
-    found: dict[str, Tree] = {}
+    sections = [c for c in children[lead:] if isinstance(c, Node) and c.data in rank]
+    rest = [c for c in children[lead:] if not (isinstance(c, Node) and c.data in rank)]
+    found: dict[str, Node] = {}
     for s in sections:
         if s.data in found:
             first = found[s.data].meta.line
@@ -75,12 +75,12 @@ def in_pddl_order(tree, path: str, kind: str, strict: bool):
                     f"{', '.join(k for _, k in order)}")
             if strict:
                 raise PddlError(f"{where}: malformed {kind}: {what}")
-            warnings.warn(PddlWarning(f"{where}: {what}; read as if in that order ({_OTHER_TOOLS[kind]})"), stacklevel=4)
+            warnings.warn(PddlWarning(f"{where}: {what}; read as if in that order ({_OTHER_TOOLS[kind]})"), stacklevel=5)
             break
         if latest is None or rank[s.data] > rank[latest.data]:
             latest = s
     body = [found.get(rule) for rule, _ in order]  # the package's grammar: None for an absent optional section
-    return Tree(tree.data, [*children[:lead], *body, *rest], tree.meta)
+    return tree.replace([*children[:lead], *body, *rest])
 
 
 def one_parent_per_type(tree, path: str, strict: bool):
@@ -96,19 +96,19 @@ def one_parent_per_type(tree, path: str, strict: bool):
     which the `pddl` package refuses as a keyword) is the root type, declared already: it is
     dropped from the list. Declaring it below another type is a `PddlError`.
     """
-    from lark import Token, Tree
+    from fss_sat.domain.ast import Leaf
 
     section = next(iter(subtrees(tree, "types")), None)
     tl = child_tree(section, "typed_list_name") if section is not None else None
     if tl is None:
         return tree
-    groups: list[tuple[list[Token], Token | None]] = []  # (declared names, parent token or None: object)
-    names: list[Token] = []
+    groups: list[tuple[list[Leaf], Leaf | None]] = []  # (declared names, parent token or None: object)
+    names: list[Leaf] = []
     kids = list(tl.children)
     i = 0
     while i < len(kids):
         c = kids[i]
-        if isinstance(c, Token) and c.type == "TYPE_SEP":
+        if isinstance(c, Leaf) and c.type == "TYPE_SEP":
             groups.append((names, kids[i + 1]))
             names = []
             i += 2
@@ -117,7 +117,7 @@ def one_parent_per_type(tree, path: str, strict: bool):
         i += 1
     if names:
         groups.append((names, None))
-    decls: dict[str, list[tuple[Token, str]]] = {}
+    decls: dict[str, list[tuple[Leaf, str]]] = {}
     for members, parent in groups:
         for t in members:
             decls.setdefault(t.value, []).append((t, parent.value if parent is not None else ROOT))
@@ -140,7 +140,7 @@ def one_parent_per_type(tree, path: str, strict: bool):
                 todo.extend(up.get(a, ()))
         return seen
 
-    keep: dict[str, Token] = {}  # type declared twice -> the name token of the declaration kept
+    keep: dict[str, Leaf] = {}  # type declared twice -> the name token of the declaration kept
     for n in twice:
         (tok1, _), (tok2, _) = decls[n][:2]
         parents = list(dict.fromkeys(p for _, p in decls[n]))
@@ -157,17 +157,17 @@ def one_parent_per_type(tree, path: str, strict: bool):
         others = ", ".join(f"'{p}'" for p in parents if p != parent)
         extra = f" (and {others}, which '{parent}' descends from)" if others else ""
         warnings.warn(PddlWarning(f"{where}: type '{n}' declared twice (first at line {tok1.line}); read as a subtype of "
-                                  f"'{parent}'{extra}, as Fast Downward reads it"), stacklevel=4)
+                                  f"'{parent}'{extra}, as Fast Downward reads it"), stacklevel=5)
     out: list = []
     for members, parent in groups:
         kept = [t for t in members if t.value != ROOT and (t.value not in keep or keep[t.value] is t)]
         if kept:
             out.extend(kept)
             if parent is not None:
-                out.extend([Token.new_borrow_pos("TYPE_SEP", "-", parent), parent])
-    new_tl = Tree(tl.data, out, tl.meta)
-    new_section = Tree(section.data, [new_tl if c is tl else c for c in section.children], section.meta)
-    return Tree(tree.data, [new_section if c is section else c for c in tree.children], tree.meta)
+                out.extend([Leaf.at("TYPE_SEP", "-", parent), parent])
+    new_tl = tl.replace(out)
+    new_section = section.replace([new_tl if c is tl else c for c in section.children])
+    return tree.replace([new_section if c is section else c for c in tree.children])
 
 
 @dataclass(frozen=True, slots=True)
@@ -192,13 +192,13 @@ class NameMap:
 
     def mangle(self, tree):
         """A copy of `tree` with every NAME token that starts with a digit spelled `prefix + name`."""
-        from lark import Token, Tree
+        from fss_sat.domain.ast import Leaf, Node
 
         def copy(node):
-            if isinstance(node, Tree):
-                return Tree(node.data, [copy(c) for c in node.children], node.meta)
-            if isinstance(node, Token) and node.type == "NAME" and node.value[:1].isdigit():
-                return Token.new_borrow_pos("NAME", self.prefix + node.value, node)
+            if isinstance(node, Node):
+                return node.replace([copy(c) for c in node.children])
+            if isinstance(node, Leaf) and node.type == "NAME" and node.value[:1].isdigit():
+                return Leaf(node.type, self.prefix + node.value, node.line, node.column, node.start_pos, node.end_pos)
             return node
 
         return copy(tree)

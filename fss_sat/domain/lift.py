@@ -81,7 +81,7 @@ def lift_effects(tree, env: dict[str, str], names: Names, lf: Lifter, owner: str
                  axioms: Axioms | None = None, action: str = "", types: dict[str, tuple[str, ...]] | None = None):
     """`(add, delete, cond_effects)` of an `emptyor_effect` subtree (`axioms`, `action` and the
     action's parameter `types`: for conditions past the budget, see the module docstring)."""
-    from lark import Tree
+    from fss_sat.domain.ast import Node
 
     # contexts in source order: (forall params, when conditions) -> (adds, deletes)
     groups: dict[int, tuple[Params, tuple, list[LiftedAtom], list[LiftedAtom]]] = {}
@@ -100,12 +100,12 @@ def lift_effects(tree, env: dict[str, str], names: Names, lf: Lifter, owner: str
         groups[key][3 if keyword(node) == "not" else 2].append(atom)
 
     def walk(node, env, key: int) -> None:
-        if node is None or not isinstance(node, Tree):
+        if node is None or not isinstance(node, Node):
             return
         kw = keyword(node)
         if node.data in ("emptyor_effect", "effect", "cond_effect") or (node.data == "c_effect" and not kw):
             for c in node.children:
-                if isinstance(c, Tree):
+                if isinstance(c, Node):
                     (p_effect if c.data == "p_effect" else walk)(c, env, key)
         elif node.data == "p_effect":
             p_effect(node, env, key)

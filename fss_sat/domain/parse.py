@@ -52,6 +52,7 @@ import threading
 import warnings
 from pathlib import Path
 
+from fss_sat.domain.ast import Leaf, Node
 from fss_sat.domain.costs import take_costs
 from fss_sat.domain.lenient import LOWER, NameMap, in_pddl_order, one_parent_per_type
 from fss_sat.domain.parse_errors import error_offset, locate_named, parse_error, word_around
@@ -157,9 +158,9 @@ def first_line(exc: BaseException) -> str:
 
 
 def parse(text: str, path: str, kind: str, *, strict: bool = False, domain=None, names: NameMap | None = None):
-    """Return (`pddl` object, positioned Lark tree, action costs) for a `kind` in {"domain", "problem"}.
+    """Return (`pddl` object, positioned tree, action costs) for a `kind` in {"domain", "problem"}.
 
-    The tree is of the lower-cased text (same offsets) and holds every name as written (lower
+    The tree (`fss_sat.domain.ast`: immutable nodes with positions) is of the lower-cased text (same offsets) and holds every name as written (lower
     case); the `pddl` object holds names that start with a digit as `names` spells them
     (`NameMap.original` reads them back; by default a `NameMap` of `text` alone: pass one of
     both files to read a domain and its problem). `domain` (the parsed `pddl` domain, for a
@@ -179,11 +180,13 @@ def parse(text: str, path: str, kind: str, *, strict: bool = False, domain=None,
         if strict:
             raise PddlError(f"{where}: malformed {kind}: name '{word}' starts with a digit (PDDL names start with a letter)")
         warnings.warn(PddlWarning(f"{where}: name '{word}' starts with a digit, outside the PDDL BNF; read as a name "
-                                  "(Fast Downward reads it too, unified-planning refuses it)"), stacklevel=3)
+                                  "(Fast Downward reads it too, unified-planning refuses it)"), stacklevel=4)
+    origin: dict[int, tuple] = {}
+    tree = from_lark(tree, origin)  # nothing after this line sees Lark's trees (but the transformer)
     tree = in_pddl_order(tree, path, kind, strict)
     if kind == "domain":
         tree = one_parent_per_type(tree, path, strict)
-    numeric = take_costs(tree, path, kind, text)
+    tree, numeric = take_costs(tree, path, kind, text)
     refuse_unsupported(tree, path)
     declared = declared_requirements(tree)
     if domain is not None:
@@ -191,10 +194,10 @@ def parse(text: str, path: str, kind: str, *, strict: bool = False, domain=None,
     missing = missing_requirements(tree, declared)
     if not strict:
         for use in missing:
-            warnings.warn(PddlWarning(f"{path}:{use.line}:{use.column}: uses {use.name} without declaring it in :requirements"), stacklevel=3)
+            warnings.warn(PddlWarning(f"{path}:{use.line}:{use.column}: uses {use.name} without declaring it in :requirements"), stacklevel=4)
     seen = declared if strict else declared | {use.name for use in missing}
     try:
-        obj = transformer(kind, seen).transform(names.mangle(tree) if digit is not None else tree)
+        obj = transformer(kind, seen).transform(to_lark(names.mangle(tree) if digit is not None else tree, origin))
     except VisitError as exc:
         line, col = node_position(exc.obj)
         why = names.restore(first_line(exc.orig_exc))
@@ -209,6 +212,67 @@ def parse(text: str, path: str, kind: str, *, strict: bool = False, domain=None,
         use = missing[0]
         raise PddlError(f"{path}:{use.line}:{use.column}: invalid {kind}: uses {use.name} without declaring it in :requirements")
     return obj, tree, numeric
+
+
+def from_lark(tree, origin: dict[int, tuple] | None = None) -> Node:
+    """The Lark parse as immutable `Node`s and `Leaf`s, positions kept (iterative: any depth).
+    `origin` collects `id(node) -> (node, Lark tree)`, so `to_lark` can reuse what no edit changed
+    (the node is held too, so its id is never reused)."""
+    from lark import Token, Tree
+
+    def leaf(t: Token) -> Leaf:
+        return Leaf(t.type, str(t), t.line or 1, t.column or 1, t.start_pos or 0, t.end_pos or 0)
+
+    done: dict[int, Node] = {}
+    stack = [(tree, False)]
+    while stack:
+        node, expanded = stack.pop()
+        if not expanded:
+            stack.append((node, True))
+            stack.extend((c, False) for c in node.children if isinstance(c, Tree))
+            continue
+        kids = tuple(done.pop(id(c)) if isinstance(c, Tree) else leaf(c) if isinstance(c, Token) else c
+                     for c in node.children)
+        m = node.meta
+        if getattr(m, "empty", True):
+            new = Node(str(node.data), kids)
+        else:
+            new = Node(str(node.data), kids, m.line, m.column, m.start_pos, m.end_pos, False)
+        done[id(node)] = new
+        if origin is not None:
+            origin[id(new)] = (new, node)
+    return done[id(tree)]
+
+
+def to_lark(node: Node, origin: dict[int, tuple] | None = None):
+    """A `Node` tree as Lark's, for the `pddl` package's transformer (iterative: any depth);
+    a node that `from_lark` made (`origin`) and no edit replaced is its Lark tree again."""
+    origin = origin or {}
+    from lark import Token, Tree
+    from lark.tree import Meta
+
+    def token(c: Leaf) -> Token:
+        return Token(c.type, c.value, c.start_pos, c.line, c.column, end_pos=c.end_pos)
+
+    done: dict[int, object] = {}
+    stack = [(node, False)]
+    while stack:
+        n, expanded = stack.pop()
+        known = origin.get(id(n))
+        if known is not None and known[0] is n:
+            done[id(n)] = known[1]
+            continue
+        if not expanded:
+            stack.append((n, True))
+            stack.extend((c, False) for c in n.children if isinstance(c, Node))
+            continue
+        meta = Meta()
+        if not n.empty:
+            meta.line, meta.column, meta.start_pos, meta.end_pos = n.line, n.column, n.start_pos, n.end_pos
+            meta.empty = False
+        kids = [done.pop(id(c)) if isinstance(c, Node) else token(c) if isinstance(c, Leaf) else c for c in n.children]
+        done[id(n)] = Tree(n.data, kids, meta)
+    return done[id(node)]
 
 
 def _lark_parse(text: str, original: str, path: str, kind: str):

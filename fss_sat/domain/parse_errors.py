@@ -122,10 +122,10 @@ def _line_col(text: str, offset: int) -> tuple[int, int]:
 
 def locate_named(tree, message: str) -> tuple[int, int] | None:
     """Position of the first source token equal to a name quoted in `message`, if any."""
-    from lark import Token
+    from fss_sat.domain.ast import Leaf
 
     names = [n.lower() for n in re.findall(r"'([^'\s]+)'", message)]
-    tokens = list(tree.scan_values(lambda v: isinstance(v, Token) and v.type == "NAME"))
+    tokens = list(tree.scan_values(lambda v: isinstance(v, Leaf) and v.type == "NAME"))
     for name in names:
         for tok in tokens:
             if tok.value.lower() == name:

@@ -24,7 +24,7 @@ def type_union(tags) -> tuple[str, ...]:
 
 def typed_vars(tlv) -> list[tuple[str, tuple[str, ...]]]:
     """`(?name, types)` of a `typed_list_variable`, in source order (untyped: `object`)."""
-    from lark import Token, Tree
+    from fss_sat.domain.ast import Leaf, Node
 
     out: list[tuple[str, tuple[str, ...]]] = []
     pending: list[str] = []
@@ -32,15 +32,15 @@ def typed_vars(tlv) -> list[tuple[str, tuple[str, ...]]]:
     i = 0
     while i < len(children):
         c = children[i]
-        if isinstance(c, Token) and c.type == "TYPE_SEP":
+        if isinstance(c, Leaf) and c.type == "TYPE_SEP":
             t = children[i + 1]
-            names = [x.value for x in (t.scan_values(lambda v: isinstance(v, Token)) if isinstance(t, Tree) else [t])
+            names = [x.value for x in (t.scan_values(lambda v: isinstance(v, Leaf)) if isinstance(t, Node) else [t])
                      if x.type in ("NAME", "OBJECT")]
             out.extend((f"?{v}", type_union(names)) for v in pending)
             pending = []
             i += 2
             continue
-        if isinstance(c, Token) and c.type == "NAME":
+        if isinstance(c, Leaf) and c.type == "NAME":
             pending.append(c.value.lower())
         i += 1
     out.extend((f"?{v}", type_union(())) for v in pending)
@@ -49,52 +49,52 @@ def typed_vars(tlv) -> list[tuple[str, tuple[str, ...]]]:
 
 def check_types(tlv, lf: Lifter, owner: str) -> None:
     """`PddlError` at the first type of a quantifier's `typed_list_variable` that is not declared."""
-    from lark import Token, Tree
+    from fss_sat.domain.ast import Leaf, Node
 
     if lf.types is None or tlv is None:
         return
     pending: list[str] = []
     children = list(tlv.children)
     for i, c in enumerate(children):
-        if isinstance(c, Token) and c.type == "TYPE_SEP":
+        if isinstance(c, Leaf) and c.type == "TYPE_SEP":
             t = children[i + 1]
-            for tok in (t.scan_values(lambda v: isinstance(v, Token)) if isinstance(t, Tree) else [t]):
+            for tok in (t.scan_values(lambda v: isinstance(v, Leaf)) if isinstance(t, Node) else [t]):
                 if tok.type == "NAME" and tok.value.lower() not in lf.types:
                     which = " ".join(f"?{v}" for v in pending)
                     raise PddlError(f"{lf.at(tok)}: {owner} quantifies {which} over undeclared type '{tok.value.lower()}'")
             pending = []
-        elif isinstance(c, Token) and c.type == "NAME" and not (i and isinstance(children[i - 1], Token)
+        elif isinstance(c, Leaf) and c.type == "NAME" and not (i and isinstance(children[i - 1], Leaf)
                                                                  and children[i - 1].type == "TYPE_SEP"):
             pending.append(c.value.lower())
 
 
 def child(node, data: str):
     """The first direct subtree of `node` named `data`, or None."""
-    from lark import Tree
+    from fss_sat.domain.ast import Node
 
     for c in getattr(node, "children", ()):
-        if isinstance(c, Tree) and c.data == data:
+        if isinstance(c, Node) and c.data == data:
             return c
     return None
 
 
 def keyword(node) -> str:
     """The keyword token after `(` in a tree (`and`, `forall`, ...), lower-cased; '' if none."""
-    from lark import Token
+    from fss_sat.domain.ast import Leaf
 
-    toks = [c for c in node.children[:2] if isinstance(c, Token)]
+    toks = [c for c in node.children[:2] if isinstance(c, Leaf)]
     return toks[1].value.lower() if len(toks) == 2 and toks[0].type == "LPAR" else ""
 
 
 def read_atom(node, env: Mapping[str, str], lf: Lifter, owner: str, check: bool) -> LiftedAtom:
     """An `atomic_formula_term`; with `check`, declarations are verified (derived rules, goals)."""
-    from lark import Token
+    from fss_sat.domain.ast import Leaf
 
     head = node.children[1]
     pred = "=" if head.type == "EQUAL_OP" else head.value.lower()
     args: list[str] = []
     for t in node.children[2:-1]:
-        if isinstance(t, Token):
+        if isinstance(t, Leaf):
             v = f"?{t.value.lower()}"
             if v not in env:
                 raise PddlError(f"{lf.at(t)}: {owner} uses undeclared variable {v}")
@@ -115,13 +115,13 @@ def read_atom(node, env: Mapping[str, str], lf: Lifter, owner: str, check: bool)
 
 def read_gd(node, env: Mapping[str, str], names: Names, lf: Lifter, owner: str, check: bool = False) -> Formula:
     """A `gd` subtree as a `Formula` (quantified variables get provisional names)."""
-    from lark import Tree
+    from fss_sat.domain.ast import Node
 
     first = node.children[0]
-    if isinstance(first, Tree) and first.data == "atomic_formula_term":
+    if isinstance(first, Node) and first.data == "atomic_formula_term":
         return Lit(read_atom(first, env, lf, owner, check))
     kw = keyword(node)
-    gds = [c for c in node.children if isinstance(c, Tree) and c.data == "gd"]
+    gds = [c for c in node.children if isinstance(c, Node) and c.data == "gd"]
     if kw in ("and", "or"):
         return Op(kw, tuple(read_gd(g, env, names, lf, owner, check) for g in gds))
     if kw == "not":

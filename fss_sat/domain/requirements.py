@@ -23,9 +23,9 @@ _IMPLIES = {
 
 def declared_requirements(tree) -> set[str]:
     """The `:requirements` flags of a domain or problem tree, lower-cased, with what they imply."""
-    from lark import Token
+    from fss_sat.domain.ast import Leaf
 
-    flags = {t.value.lower() for sub in subtrees(tree, "requirements") for t in sub.children[2:-1] if isinstance(t, Token)}
+    flags = {t.value.lower() for sub in subtrees(tree, "requirements") for t in sub.children[2:-1] if isinstance(t, Leaf)}
     return implied(flags)
 
 
@@ -51,7 +51,7 @@ def missing_requirements(tree, declared: set[str]) -> list[Pos]:
     `:universal-preconditions`, `exists` `:existential-preconditions`; `=` needs
     `:equality`; `when` and `forall` effects need `:conditional-effects`. `Pos.name` is the flag.
     """
-    from lark import Token, Tree
+    from fss_sat.domain.ast import Leaf, Node
 
     first: dict[str, tuple[int, int]] = {}
 
@@ -63,7 +63,7 @@ def missing_requirements(tree, declared: set[str]) -> list[Pos]:
             first[flag] = (line, col)
 
     for node in tree.iter_subtrees():
-        kw = [c for c in node.children if isinstance(c, Token)]
+        kw = [c for c in node.children if isinstance(c, Leaf)]
         kinds = {t.type for t in kw}
         if node.data == "types":
             need(":typing", node)
@@ -81,8 +81,8 @@ def missing_requirements(tree, declared: set[str]) -> list[Pos]:
                 elif t.type == "EXISTS":
                     need(":existential-preconditions", t)
                 elif t.type == "NOT":
-                    arg = next(c for c in node.children if isinstance(c, Tree))
-                    atoms = [c for c in arg.children if isinstance(c, Tree) and c.data == "atomic_formula_term"]
+                    arg = next(c for c in node.children if isinstance(c, Node))
+                    atoms = [c for c in arg.children if isinstance(c, Node) and c.data == "atomic_formula_term"]
                     if len(arg.children) == 1 and atoms:
                         if atoms[0].children[1].type != "EQUAL_OP":
                             need(":negative-preconditions", t)
@@ -102,16 +102,16 @@ def refuse_unsupported(tree, path: str) -> None:
     values, `:metric` and `oneof`. (What the grammar does not know, such as `probabilistic`
     or `:durative-action`, fails to parse and is named by `fss_sat.domain.parse_errors`.)
     """
-    from lark import Token, Tree
+    from fss_sat.domain.ast import Leaf, Node
 
     found: list[tuple[tuple[int, int], str]] = []
     for node in tree.iter_subtrees():
-        kw = [c for c in node.children if isinstance(c, Token)]
+        kw = [c for c in node.children if isinstance(c, Leaf)]
         if node.data == "functions":
             found.append((_position(node), "numeric fluents (:functions) are"))
         elif node.data == "num_effect":
             found.append((_position(node), f"numeric effects ({node.children[1].value.lower()}) are"))
-        elif node.data == "gd" and any(isinstance(c, Tree) and c.data == "f_exp" for c in node.children):
+        elif node.data == "gd" and any(isinstance(c, Node) and c.data == "f_exp" for c in node.children):
             found.append((_position(node), f"numeric comparisons ({node.children[1].value}) are"))
         elif node.data == "init_el" and any(t.type == "EQUAL_OP" for t in kw):
             found.append((_position(node), "numeric initial values (= ...) are"))
@@ -126,8 +126,8 @@ def refuse_unsupported(tree, path: str) -> None:
 
 def _position(node) -> tuple[int, int]:
     """(line, column) of a token or of a tree with positions."""
-    from lark import Token
+    from fss_sat.domain.ast import Leaf
 
-    if isinstance(node, Token):
+    if isinstance(node, Leaf):
         return node.line, node.column
     return node.meta.line, node.meta.column

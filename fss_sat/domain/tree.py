@@ -1,4 +1,4 @@
-"""Positioned names and subtrees of a PDDL parse tree (the Lark tree of `fss_sat.domain.parse`).
+"""Positioned names and subtrees of a PDDL syntax tree (`fss_sat.domain.ast`, made by `fss_sat.domain.parse`).
 
 Small readers shared by the parser's lenient passes, requirement detection, validation and
 loading: `Pos` (a name with its 1-based line and column), the subtrees of a rule, the names a
@@ -21,31 +21,31 @@ class Pos:
 
 
 def subtrees(tree, rule: str):
-    """Every subtree named `rule`, top-down, in source order."""
-    return [t for t in tree.iter_subtrees_topdown() if t.data == rule]
+    """Every subtree named `rule`, top-down, in source order (indexed once per node, `Node.subtrees`)."""
+    return tree.subtrees(rule)
 
 
 def direct_names(tree) -> list[Pos]:
     """NAME tokens that are direct children of `tree`, lower-cased, with positions."""
-    from lark import Token
+    from fss_sat.domain.ast import Leaf
 
     return [
-        Pos(c.value.lower(), c.line, c.column) for c in tree.children if isinstance(c, Token) and c.type == "NAME"
+        Pos(c.value.lower(), c.line, c.column) for c in tree.children if isinstance(c, Leaf) and c.type == "NAME"
     ]
 
 
 def declared_names(typed_list) -> list[Pos]:
     """The declared names of a `typed_list_name`/`typed_list_variable` (not their types)."""
-    from lark import Token
+    from fss_sat.domain.ast import Leaf
 
     out: list[Pos] = []
     skip = False
     for c in typed_list.children:
-        if isinstance(c, Token) and c.type == "TYPE_SEP":
+        if isinstance(c, Leaf) and c.type == "TYPE_SEP":
             skip = True  # the next child is the type, not a declared name
         elif skip:
             skip = False
-        elif isinstance(c, Token) and c.type == "NAME":
+        elif isinstance(c, Leaf) and c.type == "NAME":
             out.append(Pos(c.value.lower(), c.line, c.column))
     return out
 
@@ -57,13 +57,13 @@ def names_under(tree, rule: str) -> list[Pos]:
 
 def child_tree(node, data: str):
     """The first direct subtree of `node` named `data`, or None."""
-    from lark import Tree
+    from fss_sat.domain.ast import Node
 
-    return next((c for c in node.children if isinstance(c, Tree) and c.data == data), None)
+    return next((c for c in node.children if isinstance(c, Node) and c.data == data), None)
 
 
 def node_position(node) -> tuple[int, int]:
-    """(line, column) of a Lark tree or token; (1, 1) when it carries none."""
+    """(line, column) of a node or token (ours, or Lark's in the parser's errors); (1, 1) when it carries none."""
     line = getattr(node, "line", None)
     if line is None:
         meta = getattr(node, "meta", None)

@@ -34,18 +34,18 @@ def validate_domain(tree, path: str) -> None:
 
 def warn_negative_init(tree, path: str) -> None:
     """Warn once per negative `:init` literal: it is dropped, since absent atoms are false."""
-    from lark import Token
+    from fss_sat.domain.ast import Leaf
 
     for init in subtrees(tree, "init"):
         for lit in subtrees(init, "literal_name"):
-            if any(isinstance(c, Token) and c.type == "NOT" for c in lit.children):
+            if any(isinstance(c, Leaf) and c.type == "NOT" for c in lit.children):
                 atom = subtrees(lit, "atomic_formula_name")[0]
-                names = [t.value.lower() for t in atom.scan_values(lambda v: isinstance(v, Token) and v.type == "NAME")]
+                names = [t.value.lower() for t in atom.scan_values(lambda v: isinstance(v, Leaf) and v.type == "NAME")]
                 line, col = atom.meta.line, atom.meta.column
                 text = f"(not ({' '.join(names)}))"
                 warnings.warn(
                     PddlWarning(f"{path}:{line}:{col}: negative literal {text} in :init is dropped (closed world: unlisted atoms are false)"),
-                    stacklevel=3,
+                    stacklevel=4,
                 )
 
 
@@ -80,10 +80,10 @@ def _unique_variables(node, path: str, owner: str) -> list[str]:
 
 def _check_body(action, path: str, aname: str, arity: dict[str, int], constants: set[str], params: list[str]) -> None:
     """Every atom in the precondition and effect: declared predicate, arity, variables in scope."""
-    from lark import Token, Tree
+    from fss_sat.domain.ast import Leaf, Node
 
-    body = [c for c in action.children if isinstance(c, Tree) and c.data == "action_body_def"]
-    stack = [(c, frozenset(params)) for c in (body[0].children if body else []) if isinstance(c, Tree)]
+    body = [c for c in action.children if isinstance(c, Node) and c.data == "action_body_def"]
+    stack = [(c, frozenset(params)) for c in (body[0].children if body else []) if isinstance(c, Node)]
     while stack:
         node, scope = stack.pop()
         if node.data == "atomic_formula_term":
@@ -91,15 +91,15 @@ def _check_body(action, path: str, aname: str, arity: dict[str, int], constants:
             continue
         if node.data in ("f_exp", "f_head", "num_effect"):
             continue  # numeric expressions are refused later, with their own message
-        tokens = [c for c in node.children if isinstance(c, Token)]
+        tokens = [c for c in node.children if isinstance(c, Leaf)]
         if any(t.value.lower() in _QUANTIFIERS for t in tokens):
-            qvars = [c for c in node.children if isinstance(c, Tree) and c.data == "typed_list_variable"]
+            qvars = [c for c in node.children if isinstance(c, Node) and c.data == "typed_list_variable"]
             scope = scope | {v.name for q in qvars for v in declared_names(q)}
-        stack.extend((c, scope) for c in reversed(node.children) if isinstance(c, Tree))
+        stack.extend((c, scope) for c in reversed(node.children) if isinstance(c, Node))
 
 
 def _check_atom(node, path: str, aname: str, arity: dict[str, int], constants: set[str], scope: frozenset[str]) -> None:
-    from lark import Token, Tree
+    from fss_sat.domain.ast import Leaf, Node
 
     head = node.children[1]
     terms = node.children[2:-1]
@@ -111,10 +111,10 @@ def _check_atom(node, path: str, aname: str, arity: dict[str, int], constants: s
         if len(terms) != arity[pred]:
             raise PddlError(f"{where}: predicate '{pred}' takes {arity[pred]} arguments, got {len(terms)}")
     for t in terms:
-        if isinstance(t, Token):  # a variable: `?` NAME
+        if isinstance(t, Leaf):  # a variable: `?` NAME
             if t.value.lower() not in scope:
                 raise PddlError(f"{path}:{t.line}:{t.column}: action '{aname}' uses undeclared variable ?{t.value.lower()}")
-        elif isinstance(t, Tree) and t.data == "constant":
+        elif isinstance(t, Node) and t.data == "constant":
             c = t.children[0]
             if c.value.lower() not in constants:
                 raise PddlError(
