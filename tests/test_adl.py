@@ -513,6 +513,7 @@ def test_a_derived_atom_in_init_is_refused_with_its_position():
         load_task(dom, "(define (problem q) (:domain d) (:objects a b - t) (:init (p a) (r b)) (:goal (p a)))")
 
 
+@pytest.mark.slow
 def test_an_exponential_precondition_is_refused_with_its_position():
     # (forall x (or (p x) (q x) (r x))) over 8 objects has 3^8 disjuncts
     dom = HEAD + (" (:action go :parameters () :precondition (forall (?x - t) (or (p ?x) (q ?x) (r ?x)))"
