@@ -7,8 +7,13 @@
 - `mutex_pairs(groups)`: the atom pairs those groups declare mutex.
 - `reachable(sas)`: a breadth-first search of the SAS+ task itself (conditional effects and
   layered axioms included), vectorised over the frontier.
+- `random_walk(sas, n_walks, length, seed)`: the states that seeded random walks of the SAS+ task
+  visit (the same successor generation as `reachable`), for tasks too big to search.
 - `project(sas, task, bits)`: fss_sat states (a bool `S x F` matrix) as SAS+ states, to compare
-  the two state spaces state by state.
+  the two state spaces state by state; `to_features(sas, task, rows)` goes the other way.
+- `missed_pairs(enc, pairs)`: the atom pairs an fss_sat `Encoding`'s hard clauses do not forbid.
+- Operator costs (`SasOperator.cost`, the last line of each `begin_operator` block) and whether
+  the task has a cost metric (`SasTask.metric`, the `begin_metric` block).
 """
 
 from __future__ import annotations
@@ -42,6 +47,12 @@ class SasOperator:
     name: str
     pre: list[tuple[int, int]]  # prevail conditions and pre_post preconditions (var, val)
     effects: list[tuple[list[tuple[int, int]], int, int]]  # (conditions, var, new value)
+    cost: int = 1  # FD: 1 for every operator without a metric, else the instantiated (increase (total-cost) ...)
+
+    @property
+    def key(self) -> str:
+        """The ground action as `name arg1 arg2` (FD writes a zero-arity one as `name `)."""
+        return " ".join(self.name.split())
 
 
 @dataclass
@@ -59,6 +70,7 @@ class SasTask:
     goal: list[tuple[int, int]]
     operators: list[SasOperator]
     axioms: list[SasAxiom]
+    metric: bool = False  # `(:metric minimize (total-cost))`: operator costs are the action costs
     stdout: str = ""
     seconds: float = 0.0
     state_vars: list[int] = field(default_factory=list)  # the non-derived variables
@@ -115,7 +127,7 @@ def parse_sas(text: str) -> SasTask:
     nxt()
     expect("end_version")
     expect("begin_metric")
-    nxt()
+    metric = bool(int(nxt()))
     expect("end_metric")
     variables = []
     for _ in range(int(nxt())):
@@ -152,9 +164,9 @@ def parse_sas(text: str) -> SasTask:
             if old != -1:
                 pre.append((var, old))
             effects.append((cond, var, new))
-        nxt()  # cost
+        cost = int(nxt())
         expect("end_operator")
-        operators.append(SasOperator(name, pre, effects))
+        operators.append(SasOperator(name, pre, effects, cost))
     axioms = []
     for _ in range(int(nxt())):
         expect("begin_rule")
@@ -162,7 +174,7 @@ def parse_sas(text: str) -> SasTask:
         var, _old, new = map(int, nxt().split())
         expect("end_rule")
         axioms.append(SasAxiom(cond, var, new))
-    return SasTask(variables, groups, init, goal, operators, axioms)
+    return SasTask(variables, groups, init, goal, operators, axioms, metric)
 
 
 def translate(dpath: str | Path, ppath: str | Path, workdir: Path, *, keep_unimportant: bool = True) -> SasTask:
@@ -307,6 +319,93 @@ def project(sas: SasTask, task, bits: np.ndarray) -> np.ndarray:
             out[count == 0, j] = other[0]
         out[count > 1, j] = -2
     return out
+
+
+def random_walk(sas: SasTask, n_walks: int = 20, length: int = 50, seed: int = 0) -> np.ndarray:
+    """States that `n_walks` random walks of up to `length` steps from the initial state visit,
+    each step an applicable operator drawn uniformly (`numpy.random.default_rng(seed)`); a walk
+    ends early in a dead end. The successors are those of `reachable` (conditional effects read
+    in the state before the operator, layered axioms evaluated after it). Returns the distinct
+    states (`S x V` over every variable, derived ones evaluated), told apart by their
+    non-derived variables, in the order first visited; the initial state is row 0."""
+    c = _Compiled(sas)
+    n_vars = len(sas.variables)
+    offset = np.zeros(n_vars + 1, dtype=np.int64)
+    offset[1:] = np.cumsum([len(v.values) for v in sas.variables])
+    # applicability of every operator at once: the number of its preconditions a state satisfies
+    pre_op = np.array([k for k, o in enumerate(sas.operators) for _ in o.pre], dtype=np.int64)
+    pre_fact = np.array([offset[v] + x for o in sas.operators for v, x in o.pre], dtype=np.int64)
+    n_pre = np.bincount(pre_op, minlength=len(sas.operators)) if len(sas.operators) else np.zeros(0, dtype=np.int64)
+    rng = np.random.default_rng(seed)
+    init = np.array([sas.init], dtype=np.int16)
+    _axioms(c, init)
+    key = lambda row: row[c.state_vars].tobytes()  # noqa: E731
+    seen = {key(init[0])}
+    out = [init[0].copy()]
+    for _ in range(n_walks):
+        state = init[0].copy()
+        for _ in range(length):
+            true = np.zeros(offset[-1], dtype=bool)
+            true[offset[:-1] + state] = True
+            met = np.bincount(pre_op, weights=true[pre_fact], minlength=len(sas.operators)) if len(pre_op) else n_pre
+            applicable = np.flatnonzero(met == n_pre)
+            if not len(applicable):
+                break
+            _pre, effects = c.ops[int(rng.choice(applicable))]
+            old = state[None, :]
+            new = old.copy()
+            for cond, var, val in effects:
+                if _holds(old, cond)[0]:
+                    new[0, var] = val
+            _axioms(c, new)
+            state = new[0]
+            k = key(state)
+            if k not in seen:
+                seen.add(k)
+                out.append(state.copy())
+    return np.array(out, dtype=np.int16).reshape(len(out), n_vars)
+
+
+def to_features(sas: SasTask, task, rows: np.ndarray) -> np.ndarray:
+    """SAS+ states (`S x V` over every variable, as `reachable` and `random_walk` return them)
+    as fss_sat states, a bool `S x F` matrix over `task.features`. A feature that is the value
+    of a variable (a state variable or a derived one) is true where the variable takes that
+    value. A feature that no variable has is one FD found constant (relaxed-unreachable, or
+    never changed by a reachable operator): it keeps its value in our initial state."""
+    rows = np.asarray(rows)
+    where = {a: (var, k) for var, v in enumerate(sas.variables) for k, a in enumerate(v.atoms) if a}
+    init = np.zeros(task.n_features, dtype=bool)
+    init[list(task.init)] = True
+    out = np.empty((rows.shape[0], task.n_features), dtype=bool)
+    for i, name in enumerate(task.features):
+        if name in where:
+            var, k = where[name]
+            out[:, i] = rows[:, var] == k
+        else:
+            out[:, i] = init[i]
+    return out
+
+
+def missed_pairs(enc, pairs) -> list[tuple[str, str]]:
+    """The atom pairs (both fss_sat features) that `enc`'s hard clauses allow together, sorted.
+    Unit propagation from each atom settles most pairs at once (an atom that alone propagates
+    to a conflict, or that propagates the other atom false); the rest get a SAT call each."""
+    from pysat.solvers import Solver
+
+    pairs = sorted(pairs)
+    missed = []
+    with Solver(name="m22", bootstrap_with=[list(cl) for cl in enc.clauses]) as s:
+        implied: dict[str, set[int] | None] = {}
+        for a, b in pairs:
+            if a not in implied:
+                ok, lits = s.propagate(assumptions=[enc.var(a)])
+                implied[a] = set(lits) if ok else None
+            known = implied[a]
+            if known is None or -enc.var(b) in known:
+                continue
+            if s.solve(assumptions=[enc.var(a), enc.var(b)]):
+                missed.append((a, b))
+    return missed
 
 
 # ---------------------------------------------------------------- PDDL feature summary (text only)
