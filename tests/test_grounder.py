@@ -339,11 +339,13 @@ def test_deterministic_across_runs_and_hash_seeds():
 
 
 def _both_paths(domain, problem) -> tuple[Task, Task]:
-    """`load_task` with simple schemas ground by `indexer` (the default) and by the generic
+    """`load_task` with simple schemas ground by `indexer` (the default above
+    `ARITHMETIC_MIN_ROWS` bindings, forced here for all) and by the generic
     `Instance` path, both ways of grounding (relaxed and cross product)."""
     out = []
     for reachable_only in (True, False):
-        fast = load_task(domain, problem, reachable_only=reachable_only)
+        with mock.patch.object(L, "ARITHMETIC_MIN_ROWS", 0):  # every simple schema by arithmetic
+            fast = load_task(domain, problem, reachable_only=reachable_only)
         with mock.patch.object(L, "ARITHMETIC", False):
             slow = load_task(domain, problem, reachable_only=reachable_only)
         assert fast.actions == slow.actions, fast.name

@@ -11,13 +11,15 @@ from collections import Counter
 from collections.abc import Sequence
 
 from fss_sat.domain import dnf as D
-from fss_sat.domain.indexer import FeatureIndexer, ground_simple, is_simple
 from fss_sat.domain.instantiate import Grounder, Instance, assemble
 from fss_sat.domain.model import ActionSchema, GroundAction, LiftedLiteral, is_subtype
 from fss_sat.errors import GroundingError
 from fss_sat.features import Atom
 
 ARITHMETIC = True  # ground simple schemas with `indexer` (tests switch it off to compare)
+ARITHMETIC_MIN_ROWS = 2000
+"""A simple schema with fewer bindings is ground by the generic path: below this, importing numpy
+for `indexer` costs more than it saves (start-up of `fss-sat features` on small problems)."""
 
 
 def objects_of(objects, object_types, types, union: tuple[str, ...]) -> list[str]:
@@ -45,7 +47,7 @@ def ground_actions(
         where.setdefault(s.name, dpath)
     derived = frozenset(p.name for p in pred_map.values() if p.derived)
     same_name = Counter(s.name for s in schemas)
-    indexer = FeatureIndexer(list(pred_map.values()), objects, grounder.objects_of) if ARITHMETIC else None
+    indexer = None
     simple: dict[str, list[GroundAction]] = {}
     instances: list[Instance] = []
     effect_cache: dict = {}
@@ -57,9 +59,14 @@ def ground_actions(
         ]
         rows = bindings[k] if bindings is not None else _cross_product(s, var_pos, objects, object_types, types,
                                                                         pred_map, static_true)
-        if indexer is not None and is_simple(s, same_name[s.name], derived):
-            simple[s.name] = ground_simple(s, list(rows), fluent_pre, indexer, where[s.name])
-            continue
+        if ARITHMETIC and (bindings is None or len(rows) >= ARITHMETIC_MIN_ROWS):
+            from fss_sat.domain.indexer import FeatureIndexer, ground_simple, is_simple
+
+            if is_simple(s, same_name[s.name], derived):
+                if indexer is None:
+                    indexer = FeatureIndexer(list(pred_map.values()), objects, grounder.objects_of)
+                simple[s.name] = ground_simple(s, list(rows), fluent_pre, indexer, where[s.name])
+                continue
         for b in rows:
             inst = _instantiate(s, b, var_pos, fluent_pre, grounder, where[s.name], effect_cache)
             if inst is not None:

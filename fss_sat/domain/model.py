@@ -6,12 +6,12 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from fss_sat.errors import InputError
 from fss_sat.features import Atom, parse_atom
 
 if TYPE_CHECKING:
+    import numpy as np
+
     from fss_sat.domain.goal import Goal
 
 ROOT_TYPE = "object"
@@ -183,6 +183,8 @@ class Task:
         return tuple(o for o in self.objects if any(is_subtype(self.types, self.object_types[o], t) for t in wanted))
 
     def init_bits(self) -> np.ndarray:
+        import numpy as np
+
         bits = np.zeros(self.n_features, dtype=bool)
         bits[list(self.init)] = True
         return bits
@@ -219,23 +221,31 @@ class Task:
 
     def bits_from_atoms(self, names: Iterable[str]) -> np.ndarray:
         """Bit row with the named features true; unknown atoms raise `InputError`."""
+        import numpy as np
+
         bits = np.zeros(self.n_features, dtype=bool)
         for n in names:
             bits[self.feature_index(n)] = True
         return bits
 
     def atoms_from_bits(self, bits: Sequence[bool] | np.ndarray) -> tuple[str, ...]:
+        import numpy as np
+
         row = np.asarray(bits, dtype=bool)
         if row.shape != (self.n_features,):
             raise InputError(f"state has shape {row.shape}, expected ({self.n_features},) for {self.name}")
         return tuple(self.features[i] for i in np.flatnonzero(row))
 
     def applicable(self, bits: np.ndarray) -> tuple[GroundAction, ...]:
+        import numpy as np
+
         b = np.asarray(bits, dtype=bool)
         return tuple(a for a in self.actions if b[list(a.pre_pos)].all() and not b[list(a.pre_neg)].any())
 
     def apply(self, bits: np.ndarray, action: GroundAction) -> np.ndarray:
         """The successor state: deletes, then adds (conditional effects read `bits`)."""
+        import numpy as np
+
         before = np.asarray(bits, dtype=bool)
         out = np.array(before, dtype=bool, copy=True)
         fired = [e for e in action.cond if before[list(e.pos)].all() and not before[list(e.neg)].any()]
@@ -252,6 +262,8 @@ class Task:
 
         Unknown atoms, values other than true/false/0/1 and missing features raise `InputError`.
         """
+        import numpy as np
+
         if not isinstance(state, Mapping):
             row = np.asarray(state)
             if row.shape != (self.n_features,):
@@ -287,6 +299,8 @@ class Task:
         Everything but the `(:init ...)` block is the problem's own text. The block lists the
         true static atoms in source order, then the true features in canonical order.
         """
+        import numpy as np
+
         from fss_sat.domain.pddl_text import replace_init
 
         bits = self.state_bits(state)
@@ -323,6 +337,8 @@ class Task:
         Copies have mutually exclusive preconditions, so at most one holds. An unknown name
         raises `InputError`.
         """
+        import numpy as np
+
         b = np.asarray(bits, dtype=bool)
         for a in self.actions_by_name(name):
             if b[list(a.pre_pos)].all() and not b[list(a.pre_neg)].any():
@@ -333,6 +349,8 @@ class Task:
         """`(add, delete)` of `action` in `bits`: its simple effects and those of the conditional
         effects that fire (conditions read in `bits`); delete leaves out what is added (adds win).
         `apply(bits, action)` is `bits` with these deleted, then added."""
+        import numpy as np
+
         before = np.asarray(bits, dtype=bool)
         fired = [e for e in action.cond if before[list(e.pos)].all() and not before[list(e.neg)].any()]
         add = set(action.add).union(*(e.add for e in fired))
