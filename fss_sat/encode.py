@@ -11,16 +11,16 @@ from __future__ import annotations
 import itertools
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any
-
-import numpy as np
-from pysat.formula import CNF, WCNF
+from typing import TYPE_CHECKING, Any
 
 from fss_sat.constraints.base import Constraint, ConstraintConfig
 from fss_sat.constraints.cnf import PRIMITIVE_KINDS, VarPool, primitive_clauses
 from fss_sat.constraints.derive import derive_constraints
 from fss_sat.domain import Task
 from fss_sat.errors import InputError
+
+if TYPE_CHECKING:  # pysat's formula types load with `cnf()` / `wcnf()`
+    from pysat.formula import CNF, WCNF
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,31 +73,28 @@ def clauses_for(c: Constraint, pool: VarPool, config: ConstraintConfig) -> list[
 
 
 def closure_clauses(pred: str, nodes: Sequence[str], present: set[str], pool: VarPool) -> list[tuple[int, ...]]:
-    """The transitive-closure encoding of "no cycle among the `present` edges of `pred`",
-    built as numpy arrays (O(n^3) clauses, no Python loop per clause). One auxiliary `t(u,v)`
-    per ordered pair, "u reaches v", allocated u-major. Clauses, in this order: an edge implies
-    reachability; edge `u -> w` and `t(w,v)` imply `t(u,v)` (for every `v` other than `u`, `w`);
-    no two nodes reach each other."""
+    """The transitive-closure encoding of "no cycle among the `present` edges of `pred`"
+    (O(n^3) clauses). One auxiliary `t(u,v)` per ordered pair, "u reaches v", allocated
+    u-major. Clauses, in this order: an edge implies reachability; edge `u -> w` and `t(w,v)`
+    imply `t(u,v)` (for every `v` other than `u`, `w`); no two nodes reach each other."""
     n = len(nodes)
     if n < 2:
         return []
-    T = np.zeros((n, n), dtype=np.int64)
-    E = np.zeros((n, n), dtype=np.int64)  # feature variable of each possible edge, 0 if none
+    T = [[0] * n for _ in range(n)]
+    edges: list[tuple[int, int, int]] = []  # (u, w, feature variable of the edge u -> w), u-major
     for i, u in enumerate(nodes):
         for j, v in enumerate(nodes):
             if i != j:
-                T[i, j] = pool.aux(("closure", pred, u, v), f"closure({pred}):{u}>{v}")
+                T[i][j] = pool.aux(("closure", pred, u, v), f"closure({pred}):{u}>{v}")
                 e = _edge(pred, u, v)
                 if e in present:
-                    E[i, j] = pool.feature(e)
-    off = ~np.eye(n, dtype=bool)
-    U, V = np.nonzero(off & (E > 0))  # u-major, as the pairs are allocated
-    first = np.stack([-E[U, V], T[U, V]], axis=1)
-    Uw, Ww, Vv = np.nonzero((off & (E > 0))[:, :, None] & off[:, None, :] & off[None, :, :])  # v != u, w; w != u
-    second = np.stack([-E[Uw, Ww], -T[Ww, Vv], T[Uw, Vv]], axis=1)
-    I, J = np.nonzero(np.triu(off))
-    third = np.stack([-T[I, J], -T[J, I]], axis=1)
-    return [tuple(r) for r in (*first.tolist(), *second.tolist(), *third.tolist())]
+                    edges.append((i, j, pool.feature(e)))
+    out: list[tuple[int, ...]] = [(-e, T[u][w]) for u, w, e in edges]
+    for u, w, e in edges:
+        Tu, Tw = T[u], T[w]
+        out.extend((-e, -Tw[v], Tu[v]) for v in range(n) if v != u and v != w)
+    out.extend((-T[i][j], -T[j][i]) for i in range(n) for j in range(i + 1, n))
+    return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,9 +118,13 @@ class Encoding:
         return self.task.feature_index(feature) + 1
 
     def cnf(self) -> CNF:
+        from pysat.formula import CNF
+
         return CNF(from_clauses=[list(c) for c in self.clauses])
 
     def wcnf(self) -> WCNF:
+        from pysat.formula import WCNF
+
         w = WCNF()
         for c in self.clauses:
             w.append(list(c))

@@ -9,15 +9,16 @@ from __future__ import annotations
 import math
 import numbers
 import re
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from fss_sat.errors import InputError
 
-if TYPE_CHECKING:  # pragma: no cover
+if TYPE_CHECKING:  # pragma: no cover - numpy loads with the first array work, not with atom names
+    import numpy as np
+
     from fss_sat.domain import Task
 
 _ATOM_RE = re.compile(r"^([a-z][a-z0-9_\-]*)\(([a-z0-9_\-,]*)\)$")
@@ -59,6 +60,8 @@ def probs_from_dict(
     Values must be real numbers in [0, 1] (not booleans or strings).
     With `missing="prior"` a feature absent from the dict is p = 0.5, otherwise an error.
     """
+    import numpy as np
+
     if not isinstance(probs, Mapping):
         raise InputError(f"probabilities must be a dict {{atom: p}}, got {type(probs).__name__}")
     check_missing(missing)
@@ -78,9 +81,17 @@ def probs_from_dict(
     return fill_missing(task, row, missing=missing, where="input dict", hint=hint)
 
 
+def is_bool(value: object) -> bool:
+    """A Python or numpy boolean (without importing numpy: a numpy value implies it is loaded)."""
+    if isinstance(value, bool):
+        return True
+    np = sys.modules.get("numpy")
+    return np is not None and isinstance(value, np.bool_)
+
+
 def is_real(value: object) -> bool:
     """A real number that is not a boolean (numpy scalars included)."""
-    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+    return isinstance(value, numbers.Real) and not is_bool(value)
 
 
 def _short(value: object, width: int = 24) -> str:
@@ -97,7 +108,7 @@ def check_missing(missing: object) -> str:
 
 def check_probability(value: object, *, where: str) -> float:
     """A float in [0, 1] (numbers or numeric text) or `InputError` naming `where`; booleans are refused."""
-    if isinstance(value, (bool, np.bool_)):
+    if is_bool(value):
         raise InputError(f"{where}: value {value} is a boolean, not a probability")
     try:
         p = float(value)  # type: ignore[arg-type]
@@ -114,6 +125,8 @@ def check_probability(value: object, *, where: str) -> float:
 
 def fill_missing(task: Task, row: np.ndarray, *, missing: str, where: str, hint: str = "") -> np.ndarray:
     """Set NaN entries to 0.5 with `missing="prior"`, else raise naming the first three and a count."""
+    import numpy as np
+
     gaps = np.flatnonzero(np.isnan(row))
     if gaps.size:
         if missing != "prior":
@@ -131,6 +144,8 @@ def name_some(task: Task, indices: Sequence[int] | np.ndarray, k: int = 3) -> st
 
 def state_to_dict(task: Task, bits: Sequence[bool] | np.ndarray) -> dict[str, bool]:
     """A bit row as `{feature: bool}` in canonical order."""
+    import numpy as np
+
     row = np.asarray(bits, dtype=bool)
     if row.shape != (task.n_features,):
         raise InputError(f"state has shape {row.shape}, expected ({task.n_features},)")
@@ -139,6 +154,8 @@ def state_to_dict(task: Task, bits: Sequence[bool] | np.ndarray) -> dict[str, bo
 
 def check_prob_matrix(task: Task, P: object) -> np.ndarray:
     """Validate a numeric `N x F` (or `F`) probability array; returns a 2-D float64 copy."""
+    import numpy as np
+
     F = task.n_features
     if P is None or isinstance(P, (str, bytes, Mapping)):
         tip = " (call the sampler on a dict for one frame)" if isinstance(P, Mapping) else ""
@@ -167,6 +184,8 @@ def check_prob_matrix(task: Task, P: object) -> np.ndarray:
 
 def rng_of(random_state: Any) -> np.random.Generator:
     """A numpy Generator from None, a seed or a Generator; `InputError` otherwise."""
+    import numpy as np
+
     if isinstance(random_state, np.random.Generator):
         return random_state
     try:

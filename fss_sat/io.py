@@ -26,11 +26,13 @@ import sys
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from fss_sat.domain import Task
 from fss_sat.errors import InputError
+
+if TYPE_CHECKING:  # numpy loads with the first array read or written (`write_text` needs none)
+    import numpy as np
 
 #: the hint of a missing-feature error from the files the CLI reads
 CLI_MISSING_HINT = " (use --missing prior to treat as p = 0.5)"
@@ -107,6 +109,8 @@ def _csv_records(text: str, path: str | Path) -> list[tuple[int, list[str], bool
 def _parse_csv(
     task: Task, path: str | Path, *, what: str, missing: str, parse_cell: Callable[[str, str], float]
 ) -> Frames:
+    import numpy as np
+
     records = _csv_records(_open_text(path, what), path)
     start = next((k for k, (_, cells, _) in enumerate(records) if any(c.strip() for c in cells)), None)
     if start is None:
@@ -169,6 +173,8 @@ def read_probabilities(task: Task, path: str | Path, *, missing: str = "error") 
 
 def read_probabilities_jsonl(task: Task, path: str | Path, *, missing: str = "error") -> np.ndarray:
     """One frame per line; a blank line is a frame of no evidence, trailing blank lines are ignored."""
+    import numpy as np
+
     from fss_sat.features import probs_from_dict
 
     lines = _open_text(path, "probabilities").split("\n")
@@ -214,6 +220,8 @@ def _csv_cell(text: str) -> str:
 
 def _bits_text(arr: np.ndarray) -> str:
     """Bool rows as `0,1,...` lines, built as bytes (2 bytes a cell, no Python object per cell)."""
+    import numpy as np
+
     n, F = arr.shape
     if F == 0:
         return "\n" * n
@@ -233,6 +241,8 @@ def states_csv_chunks(
     each chunk. `status` (per row: timed out, gap bound in nats, NaN for none claimed) adds the
     `timed_out` and `gap_bound` columns last (`0`/`1`; the gap with 6 significant digits, empty
     when NaN)."""
+    import numpy as np
+
     head = ["frame"] if frames is not None else []
     tail = list(STATUS_COLUMNS) if status is not None else []
     yield ",".join(_csv_cell(c) for c in [*head, *task.features, *tail]) + "\n"
@@ -282,6 +292,8 @@ def write_states(
 ) -> str:
     """Write bool `N x F` as a States CSV (header in canonical order, `frame` first when given,
     the solver `status` columns last: `states_csv_chunks`). Returns the text."""
+    import numpy as np
+
     arr = _check_shape(task, np.asarray(states, dtype=bool), "states")
     if frames is not None and len(frames) != len(arr):
         raise InputError(f"{len(frames)} frame labels for {len(arr)} states")
@@ -295,6 +307,8 @@ def write_states(
 
 def write_probabilities(task: Task, P: np.ndarray, path: str | Path | None = None, *, digits: int = 6) -> str:
     """Write float `N x F` as a Probabilities CSV with a `frame` column."""
+    import numpy as np
+
     arr = _check_shape(task, np.asarray(P, dtype=float), "probabilities")
     buf = _io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -353,6 +367,8 @@ def write_problem_files(
 
     The folder is created if needed. Returns the problem paths, in frame order.
     """
+    import numpy as np
+
     arr = _check_shape(task, np.asarray(states, dtype=bool), "states")
     if frames is not None and len(frames) != len(arr):
         raise InputError(f"{len(frames)} frame labels for {len(arr)} states")

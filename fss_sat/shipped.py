@@ -8,7 +8,6 @@ data `fss_sat.domains` and `fss_sat.encodings` (see `pyproject.toml`), so
 from __future__ import annotations
 
 from dataclasses import dataclass
-from importlib.resources import files
 from pathlib import Path
 
 from fss_sat.errors import InputError
@@ -36,6 +35,8 @@ def _data_root(name: str) -> Path:
     The second case is a source tree used without any install (`python -m pytest` from a
     checkout puts the source `fss_sat/` first on the path, where the mapping does not exist).
     """
+    from importlib.resources import files  # only when a shipped name is looked up
+
     try:
         return Path(str(files(f"fss_sat.{name}")))
     except ModuleNotFoundError:

@@ -30,6 +30,14 @@ def test_row_keys_are_the_json_contract():
     assert ROW_KEYS == KEYS
 
 
+def test_help_names_the_default_samplers():
+    """`fss-sat bench --help` lists the defaults without importing the benchmark."""
+    from fss_sat.cli.cmd_bench import SAMPLERS_HELP
+    from fss_sat.evaluation.bench import DEFAULT_SAMPLERS
+
+    assert SAMPLERS_HELP == ",".join(DEFAULT_SAMPLERS)
+
+
 def test_complete_samplers_are_always_valid():
     probs = ["tables/p01", "tables/p02", "realrobot/p01", "realrobot/p02", "blocksworld/p03", "blocksworld/p04"]
     cfg = BenchConfig(

@@ -235,3 +235,23 @@ def test_cycle_bans_skip_edges_no_cycle_can_use():
     cons = derive_constraints(t, rules="static,invariants,cycles")
     assert not [c for c in cons if c.kind == "acyclic"]  # ... and needs no ban: keys -> places only
     assert [c.atoms for c in cons if c.rule == "acyclic(at)"] == [tuple(f"at({o},{o})" for o in t.objects)]
+
+
+def test_sequential_counter_is_pysats():
+    """`cnf.at_most_one_seqcounter` writes the clauses and auxiliaries of pysat's seqcounter
+    (which the encodings used before), so the golden files do not move."""
+    import random
+
+    from pysat.card import CardEnc, EncType
+
+    from fss_sat.constraints.cnf import VarPool, at_most_one_seqcounter
+
+    t = task("gripper", "p02")
+    rng = random.Random(0)
+    for n in [3, 7, 8, 20, t.n_features]:
+        lits = rng.sample(range(1, t.n_features + 1), n)
+        pool = VarPool(t)
+        pool.aux(("x",), "x")  # auxiliaries allocated before continue after them
+        ours = at_most_one_seqcounter(lits, pool)
+        ref = CardEnc.atmost(lits=lits, bound=1, top_id=t.n_features + 1, encoding=EncType.seqcounter)
+        assert ours == ref.clauses and pool.top == ref.nv

@@ -78,9 +78,9 @@ def test_compile_all_out_dir_under_a_file_fails_first(capsys, tmp_path, monkeypa
 
 @pytest.mark.parametrize("flag,where", [("--json", "missing/b.json"), ("--json", "."), ("--plots", "f/plots")])
 def test_bench_outputs_checked_before_the_run(capsys, tmp_path, monkeypatch, flag, where):
-    import fss_sat.cli.cmd_bench as cb
+    import fss_sat.evaluation.bench as eb  # `fss-sat bench` imports the runner when it runs
 
-    monkeypatch.setattr(cb, "run_bench", lambda *a, **k: pytest.fail("benchmark ran before checking outputs"))
+    monkeypatch.setattr(eb, "run_bench", lambda *a, **k: pytest.fail("benchmark ran before checking outputs"))
     (tmp_path / "f").write_text("x")
     code, _, err = cli(capsys, "bench", "--quick", flag, str(tmp_path / where))
     assert_one_line_error(code, err, str(tmp_path / where))
@@ -97,10 +97,11 @@ class _Report:
 
 @pytest.mark.parametrize("target", ["-", "b.json"])
 def test_bench_json_dash_is_stdout(capsys, tmp_path, monkeypatch, target):
-    import fss_sat.cli.cmd_bench as cb
+    import fss_sat.evaluation.bench as eb  # `fss-sat bench` imports the runner and report when it runs
+    import fss_sat.evaluation.report as er
 
-    monkeypatch.setattr(cb, "run_bench", lambda *a, **k: _Report())
-    monkeypatch.setattr(cb, "markdown_table", lambda r: "| table |\n")
+    monkeypatch.setattr(eb, "run_bench", lambda *a, **k: _Report())
+    monkeypatch.setattr(er, "markdown_table", lambda r: "| table |\n")
     path = target if target == "-" else str(tmp_path / target)
     code, out, err = cli(capsys, "bench", "--quick", "--json", path)
     assert code == 0, err

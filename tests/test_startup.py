@@ -1,5 +1,6 @@
 """Fast start (issue 12): `import fss_sat`, `fss-sat --help` and `fss-sat features` load no
-solver, torch, scikit-learn, scipy or matplotlib. Each check runs in a fresh interpreter, so
+solver, torch, scikit-learn, scipy or matplotlib; `features` and `compile` of a small task load
+no numpy, rich or benchmark code either. Each check runs in a fresh interpreter, so
 nothing this test session imported can hide a heavy import. No timing is asserted here; see
 `benchmarks/bench_startup.py` for the numbers."""
 
@@ -71,3 +72,31 @@ def test_lazy_names_resolve_to_the_real_objects():
             assert getattr(fss_sat, name) is not None
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         fss_sat.nope  # noqa: B018
+
+
+# what the two hot commands may not load on a small task, beyond HEAVY: numpy (its import
+# costs as much as Fast Downward's whole translation of a small task), rich (no table is
+# drawn for a pipe or a file), the benchmark, and pysat's cardinality encodings
+LEAN = ("numpy", "rich", "fss_sat.evaluation", "pysat.card")
+LEAN_CASES = {
+    "fss-sat features gripper p02": "fss_sat.cli.main(['features', 'gripper', 'p02'])",
+    "fss-sat compile gripper p02 -o FILE": "fss_sat.cli.main(['compile', 'gripper', 'p02', '-o', OUT])",
+    "fss-sat compile blocksworld p04 (a cycle proof)": "fss_sat.cli.main(['compile', 'blocksworld', 'p04', '-o', OUT])",
+}
+
+
+@pytest.mark.parametrize("call", LEAN_CASES.values(), ids=LEAN_CASES.keys())
+def test_features_and_compile_of_a_small_task_stay_lean(call, tmp_path):
+    body = (
+        "import contextlib, io, sys, fss_sat.cli\n"
+        f"OUT = {str(tmp_path / 'x.wcnf')!r}\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        f"    assert {call} == 0\n"
+        f"loaded = sorted(m for m in sys.modules if any(m == x or m.startswith(x + '.') for x in {LEAN!r}))\n"
+        "print(json.dumps(loaded))\n"
+    )
+    r = subprocess.run(
+        [sys.executable, "-c", "import json\n" + body], capture_output=True, text=True, cwd=ROOT, timeout=120
+    )
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout.strip().splitlines()[-1]) == []

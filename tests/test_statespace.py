@@ -115,3 +115,54 @@ def test_forecast_stops_before_the_layer_that_passes_the_cap_and_never_otherwise
             continue
         b = StateSpace.build(task(d, p), max_states=cap, forecast=True)
         assert np.array_equal(a.words, b.words), (d, p)
+
+
+def _adl_task(name: str):
+    from conftest import DATA
+    from fss_sat import load_task
+
+    return load_task(DATA / "adl" / f"{name}.pddl", DATA / "adl" / f"{name}_p1.pddl")
+
+
+ENGINE_CASES = [("tables", "p03"), ("gripper", "p02"), ("hanoi", "p04"), ("blocksworld", "p05"), ("containers", "p05")]
+ADL_CASES = ["briefcase", "cleaning", "elevator", "marking", "switches", "derived"]  # conditional effects, axioms
+
+
+@pytest.mark.parametrize("case", ENGINE_CASES + ADL_CASES, ids=str)
+def test_plain_vectorised_and_mixed_searches_agree(case, monkeypatch):
+    """The plain-Python BFS, the numpy one and a switch between them after the first layers
+    give the same states, order and depths (layers are sorted by bytes either way)."""
+    import fss_sat.statespace as ss
+
+    t = task(*case) if isinstance(case, tuple) else _adl_task(case)
+    runs = {}
+    for name, work in (("plain", 10**12), ("vectorised", 0), ("mixed", 40)):
+        monkeypatch.setattr(ss, "_PY_WORK", work)
+        found = ss.search(t, max_states=100_000)
+        assert (found.rows is not None) == (name == "plain") or name == "mixed"
+        runs[name] = (found.packed().tobytes(), found.depths().tobytes())
+    assert runs["plain"] == runs["vectorised"] == runs["mixed"]
+    sp = StateSpace.build(t, max_states=100_000)
+    assert (sp.words.tobytes(), sp.depth.tobytes()) == runs["plain"]
+    for i in range(len(sp)):  # and they are the reachable states: closed under the actions
+        bits = sp.bits(i)
+        assert all(sp.index_of(t.apply(bits, a)) >= 0 for a in t.applicable(bits))
+
+
+def test_bit_cooccurrence_matches_the_matrix_form():
+    from fss_sat.constraints.cooccurrence import (
+        bit_cooccurrence_constraints,
+        cooccurrence_constraints,
+        never_cooccurring_bit_pairs,
+        never_cooccurring_pairs,
+    )
+
+    rng = np.random.default_rng(0)
+    for n_states, n_features, p in [(1, 5, 0.5), (40, 70, 0.1), (200, 9, 0.4), (3, 130, 0.02)]:
+        M = rng.random((n_states, n_features)) < p
+        rows = [sum(1 << int(j) for j in np.flatnonzero(r)) for r in M]
+        assert never_cooccurring_bit_pairs(rows, n_features) == [tuple(x) for x in never_cooccurring_pairs(M).tolist()]
+    t = task("tables", "p02")
+    M = space("tables", "p02").bit_matrix()
+    rows = [sum(1 << int(j) for j in np.flatnonzero(r)) for r in M]
+    assert bit_cooccurrence_constraints(t, rows) == cooccurrence_constraints(t, M)

@@ -22,10 +22,13 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The `fss-sat` parser; with `command`, one of `COMMANDS`, only that sub-command is
+    registered (what `main` parses a command line with: start-up imports one command module
+    and builds one sub-parser, not ten)."""
     parser = _Parser(prog="fss-sat", description="Most likely valid PDDL state from per-atom probabilities.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for name in COMMANDS:
+    for name in (command,) if command in COMMANDS else COMMANDS:
         module = importlib.import_module(f"fss_sat.cli.cmd_{name}")
         module.register(sub)
     return parser
@@ -37,7 +40,8 @@ def _warning_line(message, category, filename, lineno, file=None, line=None) -> 
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(argv[0] if argv else None)  # usage, --help and unknown commands: all of them
     args = parser.parse_args(argv)
     try:
         with warnings.catch_warnings():

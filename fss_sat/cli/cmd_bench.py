@@ -10,10 +10,14 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from fss_sat.errors import InputError
-from fss_sat.evaluation.bench import DEFAULT_SAMPLERS, BenchConfig, default_domains_dir, resolve_problems, run_bench
-from fss_sat.evaluation.report import markdown_table, write_plots
+
+if TYPE_CHECKING:  # the benchmark loads when it runs, not with `fss-sat --help` or another command
+    from fss_sat.evaluation.bench import BenchConfig
+
+SAMPLERS_HELP = "threshold,greedy,maxsat,exact"  # `fss_sat.evaluation.bench.DEFAULT_SAMPLERS`, for --help
 
 def _int_list(text: str, what: str) -> tuple[int, ...]:
     try:
@@ -37,7 +41,7 @@ def register(sub) -> None:
     p.add_argument("--domains", default=None, help="comma list of domains (default tables,realrobot, or only those --problems names)")
     p.add_argument("--problems", default=None, help="comma list: pNN, domain/pNN or domain:N[xM] (generated)")
     p.add_argument("--estimators", default="vlm,vlm-instruct", help="estimator presets: vlm, vlm-instruct (synthetic noise) or vision, vision-instruct (rendered images read by the zero-shot image estimator)")
-    p.add_argument("--samplers", default=",".join(DEFAULT_SAMPLERS), help="registry sampler names")
+    p.add_argument("--samplers", default=None, help=f"registry sampler names (default {SAMPLERS_HELP})")
     p.add_argument("--seeds", default=None, help="comma list of seeds (default 0,1; --quick 0)")
     p.add_argument("--frames", type=int, default=None, help="test frames per seed (default 300; --quick 100)")
     p.add_argument("--train-frames", type=int, default=None, help="training frames per seed (default 1000)")
@@ -60,6 +64,7 @@ def register(sub) -> None:
 
 def config_from_args(args) -> BenchConfig:
     from fss_sat.constraints.derive import parse_rules
+    from fss_sat.evaluation.bench import DEFAULT_SAMPLERS, BenchConfig, default_domains_dir, resolve_problems
     from fss_sat.evaluation.estimators import PRESET_NAMES
     from fss_sat.evaluation.vision import VISION_PRESETS
     from fss_sat.evaluation.metrics import COMPLETE_RULES
@@ -94,7 +99,7 @@ def config_from_args(args) -> BenchConfig:
     return BenchConfig(
         problems=problems,
         estimators=ests,
-        samplers=_names(args.samplers, "samplers"),
+        samplers=_names(args.samplers, "samplers") if args.samplers is not None else DEFAULT_SAMPLERS,
         seeds=seeds,
         frames=frames,
         train_frames=train,
@@ -112,6 +117,8 @@ def run(args) -> int:
     import importlib.util
 
     from fss_sat.cli.common import check_output_dir, check_output_path, console, progress_bar, show_progress
+    from fss_sat.evaluation.bench import run_bench
+    from fss_sat.evaluation.report import markdown_table, write_plots
     from fss_sat.io import write_text
 
     check_output_path(args.json, "--json output")

@@ -6,10 +6,9 @@ import sys
 import time
 from pathlib import Path
 
-from fss_sat.cli.common import add_strict_arg, check_output_dir, check_output_path, console, progress_stages, show_progress
+from fss_sat.cli.common import add_strict_arg, check_output_dir, check_output_path, print_table, progress_stages, show_progress
 from fss_sat.constraints.base import ConstraintConfig
 from fss_sat.errors import InputError
-from fss_sat.shipped import domains_root
 
 
 def register(sub) -> None:
@@ -33,6 +32,7 @@ def run(args) -> int:
     from fss_sat.domain import load_task
     from fss_sat.encode import compile_task
     from fss_sat.io import read_states, write_text
+    from fss_sat.shipped import domains_root
 
     cfg = ConstraintConfig(cycle_encoding=args.cycle_encoding, max_cycle_length=args.max_cycle_length)
     rules = parse_rules(args.rules)
@@ -60,14 +60,8 @@ def run(args) -> int:
 
 
 def _summary(enc, elapsed: float, *, stderr: bool) -> None:
-    from rich.table import Table
-
-    table = Table(title=f"{enc.task.name}: {enc.n_vars} variables ({enc.n_features} features), {len(enc.clauses)} clauses, {elapsed:.3f} s")
-    table.add_column("rule")
-    table.add_column("clauses", justify="right")
-    for rule, n in enc.rule_sizes().items():
-        table.add_row(rule, str(n))
-    console(stderr=stderr).print(table)
+    title = f"{enc.task.name}: {enc.n_vars} variables ({enc.n_features} features), {len(enc.clauses)} clauses, {elapsed:.3f} s"
+    print_table(title, ("rule", "clauses"), list(enc.rule_sizes().items()), stderr=stderr, right=(1,))
 
 
 def _compile_all(domains: Path, out: Path, rules, cfg) -> int:

@@ -88,4 +88,4 @@ def check_output_dir(path: str | None, what: str) -> None:
 
 
 # the rich console and progress bars live in cli/progress.py; re-exported for the commands
-from fss_sat.cli.progress import console, progress_bar, progress_stages, show_progress  # noqa: E402,F401
+from fss_sat.cli.progress import console, print_table, progress_bar, progress_stages, show_progress  # noqa: E402,F401

@@ -1,11 +1,14 @@
-"""The rich console, and progress bars on stderr shown only when stderr is a terminal.
+"""The rich console, tables, and progress bars on stderr shown only when stderr is a terminal.
 
 The library never prints: it takes `progress(done, total)` callbacks, and these bars are them.
+rich is imported only when something is drawn on a terminal (`print_table` writes plain
+aligned text to files and pipes), so scripted runs do not pay for it.
 """
 
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 from contextlib import contextmanager
 
 
@@ -15,12 +18,40 @@ def console(stderr: bool = False):
     return Console(stderr=stderr, highlight=False, soft_wrap=True)
 
 
+def is_terminal(stream) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):  # pragma: no cover - closed or replaced stream
+        return False
+
+
+def print_table(title: str, header: Sequence[str], rows: Sequence[Sequence[object]], *, stderr: bool = False,
+                right: Sequence[int] = ()) -> None:
+    """A titled table: rich on a terminal, else plain text (the title, then the header and rows
+    with aligned columns). Columns listed in `right` are right-justified."""
+    stream = sys.stderr if stderr else sys.stdout
+    if is_terminal(stream):
+        from rich.table import Table
+
+        table = Table(title=title)
+        for k, name in enumerate(header):
+            table.add_column(name, justify="right" if k in right else "left")
+        for row in rows:
+            table.add_row(*map(str, row))
+        console(stderr=stderr).print(table)
+        return
+    cells = [list(map(str, header)), *([str(x) for x in row] for row in rows)]
+    widths = [max(len(r[k]) for r in cells) for k in range(len(header))]
+    lines = [title] + [
+        "  ".join(c.rjust(w) if k in right else c.ljust(w) for k, (c, w) in enumerate(zip(r, widths))).rstrip()
+        for r in cells
+    ]
+    stream.write("\n".join(lines) + "\n")
+
+
 def show_progress() -> bool:
     """Progress bars go to stderr only when it is a terminal (never into logs or pipes)."""
-    try:
-        return sys.stderr.isatty()
-    except (AttributeError, ValueError):  # pragma: no cover - closed or replaced stderr
-        return False
+    return is_terminal(sys.stderr)
 
 
 def _progress():

@@ -14,13 +14,15 @@ Sound as long as `task.actions` holds every grounding applicable in some reachab
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from fss_sat.domain import GroundAction, Task
+from fss_sat.domain.ground import relaxed_actions
+
+if TYPE_CHECKING:  # numpy loads only for the array form of `relaxed_reachable_actions`
+    import numpy as np
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,55 +35,23 @@ class SchemaBindings:
 
 
 def relaxed_reachable_actions(task: Task) -> np.ndarray:
-    """Bool mask: whether each ground action is applicable in the delete relaxation.
+    """Bool mask: whether each ground action is applicable in the delete relaxation, where a
+    conditional effect fires once its action and its positive condition are reached (the
+    counting fixpoint `fss_sat.domain.ground.relaxed_actions`, linear in the task)."""
+    import numpy as np
 
-    Triggers are the actions and their conditional effects; each counts its unreached
-    positive conditions (an effect also waits for its action). Waves fire every trigger whose
-    count is zero and decrement the counts of the facts they newly reach, vectorised over all
-    trigger-fact edges, so the work is the task size times the depth of the relaxed plan graph.
-    """
-    acts = task.actions
-    n_act = len(acts)
-    conds = [e for a in acts for e in a.cond]
-    owner = np.fromiter((k for k, a in enumerate(acts) for _ in a.cond), dtype=np.int64, count=len(conds))
-    pres = [a.pre_pos for a in acts] + [e.pos for e in conds]
-    adds = [a.add for a in acts] + [e.add for e in conds]
-    n_trig = len(pres)
-    pre_trig, pre_fact = _edges(pres)
-    add_trig, add_fact = _edges(adds)
-    need = np.bincount(pre_trig, minlength=n_trig)
-    need[n_act:] += 1
-    reached = task.init_bits()
-    need -= np.bincount(pre_trig[reached[pre_fact]], minlength=n_trig)
-    fired = np.zeros(n_trig, dtype=bool)
-    while True:
-        fire = (need == 0) & ~fired
-        if not fire.any():
-            return fired[:n_act]
-        fired |= fire
-        need[n_act:] -= fire[:n_act][owner]
-        newly = np.zeros_like(reached)
-        newly[add_fact[fire[add_trig]]] = True
-        newly &= ~reached
-        reached |= newly
-        need -= np.bincount(pre_trig[newly[pre_fact]], minlength=n_trig)
-
-
-def _edges(lists: Sequence[Sequence[int]]) -> tuple[np.ndarray, np.ndarray]:
-    """(owner index, element) of every element of every list, as two int arrays."""
-    lengths = np.fromiter(map(len, lists), dtype=np.int64, count=len(lists))
-    items = np.fromiter(itertools.chain.from_iterable(lists), dtype=np.int64, count=int(lengths.sum()))
-    return np.repeat(np.arange(len(lists), dtype=np.int64), lengths), items
+    return np.array(relaxed_actions(task.actions, task.init), dtype=bool)
 
 
 def summarise(n_params: int, groundings: Sequence[GroundAction], objects: Sequence[str]) -> SchemaBindings:
     """Objects per parameter (in `objects` order) and never-equal parameter pairs of
     `groundings`, the ground actions of one schema."""
     pos = {o: i for i, o in enumerate(objects)}
-    args = np.array([[pos[o] for o in g.args] for g in groundings], dtype=np.int64).reshape(len(groundings), n_params)
-    taken = tuple(tuple(objects[i] for i in np.unique(args[:, j])) for j in range(n_params))
+    taken = tuple(
+        tuple(objects[i] for i in sorted({pos[g.args[j]] for g in groundings})) for j in range(n_params)
+    )
     distinct = tuple(
-        (i, j) for i in range(n_params) for j in range(i + 1, n_params) if not (args[:, i] == args[:, j]).any()
+        (i, j) for i in range(n_params) for j in range(i + 1, n_params) if all(g.args[i] != g.args[j] for g in groundings)
     )
     return SchemaBindings(len(groundings), taken, distinct)
 
@@ -95,9 +65,9 @@ def schema_bindings(task: Task) -> dict[str, SchemaBindings]:
     schema whose ground actions do not match its parameter list is left out, so callers fall
     back to the declared parameter types.
     """
-    live = relaxed_reachable_actions(task)
+    live = relaxed_actions(task.actions, task.init)
     by_name: dict[str, list[GroundAction]] = {s.name: [] for s in task.schemas}
-    for a, ok in zip(task.actions, live.tolist()):
+    for a, ok in zip(task.actions, live):
         if ok and a.name in by_name:
             by_name[a.name].append(a)
     out: dict[str, SchemaBindings] = {}

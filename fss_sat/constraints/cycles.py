@@ -6,7 +6,9 @@ Detection is an induction over actions, checked per ground action with a SAT sol
   unsatisfiable under the sound constraints (static facts and invariants);
 - otherwise the precondition, under those constraints, must rule out that after the action's
   deletes `a` still has an incoming R edge *and* `b` still has an outgoing one. A new cycle
-  through `a -> b` needs a path `b ~> a` of old edges, which needs both.
+  through `a -> b` needs a path `b ~> a` of old edges, which needs both. Edges the sound
+  constraints fix false are left out of those two sets (they cannot hold), so most checks
+  need no SAT call.
 If every action passes, no reachable state has an R cycle: states are reached from an acyclic
 init by actions, each preserving acyclicity. A relation that fails any check is not declared
 acyclic, so the result is sound whenever the constraints it uses are sound.
@@ -21,8 +23,6 @@ conditional delete is relied on only when its condition is among those assumed l
 from __future__ import annotations
 
 from collections.abc import Sequence
-
-from pysat.solvers import Solver
 
 from fss_sat.constraints.base import Constraint, find_cycle
 from fss_sat.constraints.cnf import VarPool, primitive_clauses
@@ -43,56 +43,97 @@ def candidate_relations(task: Task) -> list[tuple[str, tuple[str, ...]]]:
     return out
 
 
-def prove_acyclic(task: Task, pred: str, nodes: Sequence[str], sound: Sequence[Constraint]) -> str | None:
-    """None if `pred` is proved acyclic; otherwise the reason the proof failed."""
+class _SoundSolver:
+    """A SAT solver over the sound constraints' clauses, built on the first query (so pysat is
+    loaded only when a check needs it) and shared by every relation's proof: each cycle query
+    adds its clauses under fresh selector variables it assumes, so queries do not interfere."""
+
+    def __init__(self, task: Task, sound: Sequence[Constraint]) -> None:
+        self.task, self.sound = task, sound
+        self._solver = None
+        self._top = 0
+
+    def solve(self, assumptions: list[int], *clauses: list[int]) -> bool:
+        """Whether the sound clauses, the `assumptions` and the given `clauses` are satisfiable."""
+        if self._solver is None:
+            from pysat.solvers import Solver
+
+            pool = VarPool(self.task)
+            self._solver = Solver(name="m22", bootstrap_with=[cl for c in self.sound for cl in primitive_clauses(c, pool)])
+            self._top = pool.top
+        selectors = []
+        for cl in clauses:
+            self._top += 1
+            self._solver.add_clause([-self._top, *cl])
+            selectors.append(self._top)
+        return bool(self._solver.solve(assumptions=assumptions + selectors))
+
+    def close(self) -> None:
+        if self._solver is not None:
+            self._solver.delete()
+            self._solver = None
+
+
+def prove_acyclic(
+    task: Task, pred: str, nodes: Sequence[str], sound: Sequence[Constraint], solver: _SoundSolver | None = None
+) -> str | None:
+    """None if `pred` is proved acyclic; otherwise the reason the proof failed. `solver` (over
+    the same `sound` constraints) lets several proofs share one SAT solver."""
+    if solver is None:
+        own = _SoundSolver(task, sound)
+        try:
+            return prove_acyclic(task, pred, nodes, sound, own)
+        finally:
+            own.close()
     idx = task.index
     init_true = [task.features[i] for i in task.init if task.atoms[i].predicate == pred]
     cyc = find_cycle(init_true)
     if cyc is not None:
         return f"the initial state has the cycle {' -> '.join(cyc)}"
     node_set = set(nodes)
-    pool = VarPool(task)
-    clauses = [cl for c in sound for cl in primitive_clauses(c, pool)]
-    with Solver(name="m22", bootstrap_with=clauses) as solver:
-        top = pool.top
-        for act in task.actions:
-            ways: dict[int, list[tuple[int, ...]]] = {}  # edge -> assumed condition literals per way to add it
-            for i in act.add:
-                ways.setdefault(i, []).append(())
-            for e in act.cond:
-                for i in e.add:
-                    ways.setdefault(i, []).append((*(p + 1 for p in e.pos), *(-(q + 1) for q in e.neg)))
-            edges = [i for i in ways if task.atoms[i].predicate == pred
-                     and task.atoms[i].args[0] in node_set and task.atoms[i].args[1] in node_set]
-            if not edges:
+    # per node, the variables of its possible incoming and outgoing edges (in `nodes` order);
+    # edges the sound constraints fix false cannot hold, so they need no solver call
+    fixed_false = {idx[a] for c in sound if c.kind == "fixed_false" for a in c.atoms if a in idx}
+    into: dict[str, list[int]] = {v: [] for v in nodes}
+    out_of: dict[str, list[int]] = {v: [] for v in nodes}
+    for u in nodes:
+        for v in nodes:
+            i = idx.get(f"{pred}({u},{v})")
+            if i is not None and i not in fixed_false:
+                into[v].append(i + 1)
+                out_of[u].append(i + 1)
+    for act in task.actions:
+        ways: dict[int, list[tuple[int, ...]]] = {}  # edge -> assumed condition literals per way to add it
+        for i in act.add:
+            ways.setdefault(i, []).append(())
+        for e in act.cond:
+            for i in e.add:
+                ways.setdefault(i, []).append((*(p + 1 for p in e.pos), *(-(q + 1) for q in e.neg)))
+        edges = [i for i in ways if task.atoms[i].predicate == pred
+                 and task.atoms[i].args[0] in node_set and task.atoms[i].args[1] in node_set]
+        if not edges:
+            continue
+        if len(edges) > 1:
+            return f"action {act} may add {len(edges)} {pred} edges at once"
+        a, b = task.atoms[edges[0]].args
+        pre = [i + 1 for i in act.pre_pos] + [-(i + 1) for i in act.pre_neg]
+        for cond in ways[edges[0]]:
+            assumed = pre + list(cond)
+            if a == b:
+                if solver.solve(assumed):
+                    return f"action {act} can add the self-loop {pred}({a},{a})"
                 continue
-            if len(edges) > 1:
-                return f"action {act} may add {len(edges)} {pred} edges at once"
-            a, b = task.atoms[edges[0]].args
-            pre = [i + 1 for i in act.pre_pos] + [-(i + 1) for i in act.pre_neg]
-            for cond in ways[edges[0]]:
-                assumed = pre + list(cond)
-                if a == b:
-                    if solver.solve(assumptions=assumed):
-                        return f"action {act} can add the self-loop {pred}({a},{a})"
-                    continue
-                held = set(assumed)
-                deleted = set(act.delete)
-                for e in act.cond:
-                    if all(p + 1 in held for p in e.pos) and all(-(q + 1) in held for q in e.neg):
-                        deleted.update(e.delete)
-                into_a = [idx[f"{pred}({z},{a})"] + 1 for z in nodes if f"{pred}({z},{a})" in idx]
-                out_b = [idx[f"{pred}({b},{w})"] + 1 for w in nodes if f"{pred}({b},{w})" in idx]
-                into_a = [v for v in into_a if v - 1 not in deleted]
-                out_b = [v for v in out_b if v - 1 not in deleted]
-                if not into_a or not out_b:
-                    continue
-                s_in, s_out = top + 1, top + 2
-                top += 2
-                solver.add_clause([-s_in, *into_a])
-                solver.add_clause([-s_out, *out_b])
-                if solver.solve(assumptions=assumed + [s_in, s_out]):
-                    return f"action {act} may close a cycle through {pred}({a},{b})"
+            held = set(assumed)
+            deleted = set(act.delete)
+            for e in act.cond:
+                if all(p + 1 in held for p in e.pos) and all(-(q + 1) in held for q in e.neg):
+                    deleted.update(e.delete)
+            into_a = [v for v in into[a] if v - 1 not in deleted]
+            out_b = [v for v in out_of[b] if v - 1 not in deleted]
+            if not into_a or not out_b:
+                continue
+            if solver.solve(assumed, into_a, out_b):
+                return f"action {act} may close a cycle through {pred}({a},{b})"
     return None
 
 
@@ -107,9 +148,13 @@ def cycle_constraints(task: Task, sound: Sequence[Constraint]) -> tuple[Constrai
     """
     fixed_false = {a for c in sound if c.kind == "fixed_false" for a in c.atoms}
     out = []
-    for pred, nodes in candidate_relations(task):
-        if prove_acyclic(task, pred, nodes, sound) is not None:
-            continue
+    solver = _SoundSolver(task, sound)
+    try:
+        proved = [(pred, nodes) for pred, nodes in candidate_relations(task)
+                  if prove_acyclic(task, pred, nodes, sound, solver) is None]
+    finally:
+        solver.close()
+    for pred, nodes in proved:
         loops = tuple(f"{pred}({u},{u})" for u in nodes if f"{pred}({u},{u})" in task.index)
         if loops:
             out.append(Constraint(f"acyclic({pred})", "fixed_false", f"self-loops of the acyclic relation {pred}", loops))

@@ -10,13 +10,14 @@ encodings stay as they are); `cooc` from observed states is only as sound as the
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from fss_sat.constraints.base import Constraint, ConstraintConfig
 from fss_sat.domain import Task
 from fss_sat.errors import InputError, StateSpaceError
+
+if TYPE_CHECKING:  # observed states are arrays; the default rules load no numpy on small tasks
+    import numpy as np
 
 RULES = ("static", "invariants", "h2", "cooc", "cycles")
 DEFAULT_RULES = ("static", "invariants", "cooc", "cycles")
@@ -51,7 +52,7 @@ def derive_constraints(
     Without `cooc_states`, `cooc` uses the BFS-reachable states and is skipped (not guessed)
     when there are more than `config.cooc_max_states` states, or states x features past
     `config.cooc_max_cells` (the BFS stops as soon as its layer
-    growth forecasts that: `StateSpace.build(forecast=True)`) and, without a BFS at all, when
+    growth forecasts that: `statespace.search(forecast=True)`) and, without a BFS at all, when
     the task has more than `config.cooc_max_actions` ground actions. `reachable` saves that BFS when the
     caller already ran it: the `StateSpace`, or an int N when BFS stopped past N states.
 
@@ -100,11 +101,11 @@ def _quiet(stage: str, done: float, total: float | None = None) -> None:
 
 def _cooc(task: Task, states: np.ndarray | None, cfg: ConstraintConfig, reachable: Any = None,
           progress: Callable[[int, int | None], None] | None = None) -> tuple[Constraint, ...]:
-    from fss_sat.constraints.cooccurrence import cooccurrence_constraints
+    from fss_sat.constraints.cooccurrence import bit_cooccurrence_constraints, cooccurrence_constraints
 
     if states is not None:
         return cooccurrence_constraints(task, states, source="observed states")
-    from fss_sat.statespace import StateSpace
+    from fss_sat.statespace import StateSpace, search, unpack_rows
 
     cap = min(cfg.cooc_max_states, cfg.cooc_max_cells // max(1, task.n_features))
     if isinstance(reachable, int) and reachable >= cap:
@@ -116,8 +117,10 @@ def _cooc(task: Task, states: np.ndarray | None, cfg: ConstraintConfig, reachabl
     if len(task.actions) > cfg.cooc_max_actions:
         return ()  # a BFS this wide passes the state cap long before it ends (grids: 50k actions)
     try:
-        space = StateSpace.build(task, max_states=cap, forecast=True, progress=progress)
+        found = search(task, max_states=cap, forecast=True, progress=progress)
     except StateSpaceError:
         return ()
-    return cooccurrence_constraints(task, space.bit_matrix(), source="reachable states")
+    if found.rows is not None:  # a small search: its states are ints, numpy is not needed
+        return bit_cooccurrence_constraints(task, found.rows, source="reachable states")
+    return cooccurrence_constraints(task, unpack_rows(found.words, task.n_features), source="reachable states")
 

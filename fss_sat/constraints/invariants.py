@@ -54,17 +54,14 @@ MAX_CANDIDATES = 100_000
 
 
 def _canonical(parts: Iterable[InvariantPart], rank: dict[str, int]) -> Invariant:
-    """Parts in domain predicate order, parameters renumbered by first appearance."""
-    ordered = sorted(parts, key=lambda p: rank[p.predicate])
+    """Parts in domain predicate order, parameters renumbered by first appearance (a part whose
+    numbering does not change is kept as it is)."""
     remap: dict[int, int] = {}
-    for p in ordered:
-        for k in p.args:
-            if k != COUNTED and k not in remap:
-                remap[k] = len(remap)
-    new = tuple(
-        InvariantPart(p.predicate, tuple(COUNTED if k == COUNTED else remap[k] for k in p.args)) for p in ordered
-    )
-    return Invariant(tuple(_var_name(i) for i in range(len(remap))), new)
+    new: list[InvariantPart] = []
+    for p in sorted(parts, key=lambda p: rank[p.predicate]):
+        args = tuple(k if k == COUNTED else remap.setdefault(k, len(remap)) for k in p.args)
+        new.append(p if args == p.args else InvariantPart(p.predicate, args))
+    return Invariant(tuple(_var_name(i) for i in range(len(remap))), tuple(new))
 
 
 def _initial_candidates(task: Task, rank: dict[str, int]) -> list[Invariant]:
@@ -99,19 +96,18 @@ def _new_parts(inv: Invariant, fail: Failure, fluent: set[str]) -> Iterator[Inva
             yield InvariantPart(pred, tuple(out))
 
 
-def _overcrowded(task: Task, inv: Invariant) -> tuple[tuple[str, ...], ...]:
-    """Bindings whose instance has more than one true initial atom, in object order."""
+def _overcrowded(init_by_pred: dict[str, list[tuple[str, ...]]], inv: Invariant,
+                 obj_pos: dict[str, int]) -> tuple[tuple[str, ...], ...]:
+    """Bindings whose instance has more than one true initial atom (initial atoms' arguments
+    per predicate: `init_by_pred`), in object order."""
     seen: set[tuple[str, ...]] = set()
     out: set[tuple[str, ...]] = set()
-    for i in task.init:
-        a = task.atoms[i]
-        part = inv.part(a.predicate)
-        if part is None:
-            continue
-        key = part.instance(a.args)
-        (out if key in seen else seen).add(key)
-    pos = {o: i for i, o in enumerate(task.objects)}
-    return tuple(sorted(out, key=lambda k: tuple(pos.get(o, -1) for o in k)))
+    for part in inv.parts:
+        pos = part.param_positions
+        for args in init_by_pred.get(part.predicate, ()):
+            key = tuple(args[j] for j in pos)
+            (out if key in seen else seen).add(key)
+    return tuple(sorted(out, key=lambda k: tuple(obj_pos.get(o, -1) for o in k)))
 
 
 def synthesize(task: Task, *, max_candidates: int = MAX_CANDIDATES) -> tuple[Invariant, ...]:
@@ -122,6 +118,10 @@ def synthesize(task: Task, *, max_candidates: int = MAX_CANDIDATES) -> tuple[Inv
     Breadth-first over candidates in a fixed order; a candidate failing in a schema spawns
     refinements. Trivial invariants (a single part without a counted argument, whose instances
     are single atoms) are left out of the result, as are invariants with every instance excluded.
+    A candidate without parameters whose one instance the initial state already overcrowds is
+    dropped unchecked: refinements add parts, never parameters, so each of its refinements
+    would be dropped too. The result is the same (below `max_candidates`; at the cap, this only
+    leaves room for other candidates); Caldera's zero-arity flags make thousands of them.
     """
     rank = {p.name: i for i, p in enumerate(task.predicates)}
     fluent = {p.name for p in task.predicates if p.fluent}
@@ -130,12 +130,18 @@ def synthesize(task: Task, *, max_candidates: int = MAX_CANDIDATES) -> tuple[Inv
     schemas = [n for s in task.schemas if (n := normalise(task, s, obj_bit, bindings.get(s.name))) is not None]
     balanced = _BalanceCache(schemas, fluent)
 
+    instances = _Instances(task)
+    init_by_pred: dict[str, list[tuple[str, ...]]] = {}
+    for i in task.init:
+        init_by_pred.setdefault(task.atoms[i].predicate, []).append(task.atoms[i].args)
+    obj_pos = {o: i for i, o in enumerate(task.objects)}
     queue: deque[Invariant] = deque()
-    seen: set[Invariant] = set()
+    seen: set[tuple[tuple[str, tuple[int, ...]], ...]] = set()  # parts as plain tuples: C-level hashing
 
     def enqueue(inv: Invariant) -> None:
-        if inv not in seen and len(seen) < max_candidates:
-            seen.add(inv)
+        key = tuple((p.predicate, p.args) for p in inv.parts)
+        if key not in seen and len(seen) < max_candidates:
+            seen.add(key)
             queue.append(inv)
 
     for inv in _initial_candidates(task, rank):
@@ -143,22 +149,40 @@ def synthesize(task: Task, *, max_candidates: int = MAX_CANDIDATES) -> tuple[Inv
     found: list[Invariant] = []
     while queue:
         inv = queue.popleft()
+        if not inv.parameters and _overcrowded(init_by_pred, inv, obj_pos):
+            continue  # its one instance starts overcrowded, and so does every refinement's
         if not balanced(inv, lambda parts: enqueue(_canonical(parts, rank))):
             continue
         if len(inv.parts) == 1 and inv.parts[0].counted is None:
             continue
-        excluded = _overcrowded(task, inv)
-        if excluded and not _has_sound_instance(task, inv, set(excluded)):
+        excluded = _overcrowded(init_by_pred, inv, obj_pos)
+        if excluded and not instances.any_outside(inv, set(excluded)):
             continue
         found.append(replace(inv, excluded=excluded) if excluded else inv)
     return tuple(found)
 
 
-def _has_sound_instance(task: Task, inv: Invariant, excluded: set[tuple[str, ...]]) -> bool:
-    """Whether some feature belongs to an instance that is not excluded."""
-    return any(
-        part.instance(a.args) not in excluded for a in task.atoms if (part := inv.part(a.predicate)) is not None
-    )
+class _Instances:
+    """The distinct instances each part's predicate has among the features, computed once per
+    (predicate, parameter positions): many candidates share parts."""
+
+    def __init__(self, task: Task) -> None:
+        self.by_pred: dict[str, list[tuple[str, ...]]] = {}
+        for a in task.atoms:
+            self.by_pred.setdefault(a.predicate, []).append(a.args)
+        self.memo: dict[tuple[str, tuple[int, ...]], frozenset[tuple[str, ...]]] = {}
+
+    def of(self, part: InvariantPart) -> frozenset[tuple[str, ...]]:
+        pos = part.param_positions
+        key = (part.predicate, pos)
+        found = self.memo.get(key)
+        if found is None:
+            found = self.memo[key] = frozenset(tuple(args[j] for j in pos) for args in self.by_pred.get(part.predicate, ()))
+        return found
+
+    def any_outside(self, inv: Invariant, excluded: set[tuple[str, ...]]) -> bool:
+        """Whether some feature belongs to an instance of `inv` that is not `excluded`."""
+        return any(not self.of(part) <= excluded for part in inv.parts)
 
 
 class _BalanceCache:
@@ -170,15 +194,18 @@ class _BalanceCache:
         self.schemas = schemas
         self.fluent = fluent
         self.memo: dict[tuple[object, ...], tuple[InvariantPart, ...] | None] = {}
+        self.adders: dict[str, list[int]] = {}  # predicate -> indices of the schemas adding it
+        for i, sch in enumerate(schemas):
+            for pred in sch.add_preds:
+                self.adders.setdefault(pred, []).append(i)
 
     def __call__(self, inv: Invariant, refine: Callable[[list[InvariantPart]], None]) -> bool:
         """Whether `inv` is balanced in every schema; at the first failure, refine it."""
-        preds = set(inv.predicates)
+        touched = sorted({i for p in inv.parts for i in self.adders.get(p.predicate, ())})  # schema order
         checker: Checker | None = None
-        for i, sch in enumerate(self.schemas):
-            if not sch.add_preds & preds:
-                continue
-            mentioned = tuple(p for p in inv.parts if p.predicate in sch.preds)
+        for i in touched:
+            sch = self.schemas[i]
+            mentioned = tuple((p.predicate, p.args) for p in inv.parts if p.predicate in sch.preds)
             key = (i, mentioned, len(mentioned) < len(inv.parts), len(inv.parts) > 1)
             if key not in self.memo:
                 checker = checker or Checker(inv)

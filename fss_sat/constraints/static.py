@@ -10,17 +10,22 @@ delete counts as a delete.
 
 from __future__ import annotations
 
-import numpy as np
+from typing import TYPE_CHECKING
 
 from fss_sat.constraints.base import Constraint
 from fss_sat.domain import Task
 from fss_sat.domain.ground import relaxed_atoms
+
+if TYPE_CHECKING:  # numpy loads only for the mask form of `relaxed_reachable`
+    import numpy as np
 
 
 def relaxed_reachable(task: Task) -> np.ndarray:
     """Bool mask of features reachable in the delete relaxation (a counting fixpoint over add
     effects, a conditional effect's adds once its action's and its own positive conditions are:
     `fss_sat.domain.ground.relaxed_atoms`)."""
+    import numpy as np
+
     reached = np.zeros(task.n_features, dtype=bool)
     reached[sorted(relaxed_atoms(task.actions, task.init))] = True
     return reached
@@ -28,21 +33,21 @@ def relaxed_reachable(task: Task) -> np.ndarray:
 
 def static_constraints(task: Task) -> tuple[Constraint, ...]:
     """Unit constraints: relaxed-unreachable atoms false, never-deleted initial atoms true."""
-    reached = relaxed_reachable(task)
-    added = np.zeros(task.n_features, dtype=bool)
-    deleted = np.zeros(task.n_features, dtype=bool)
+    reached = relaxed_atoms(task.actions, task.init)
+    added: set[int] = set()
+    deleted: set[int] = set()
     for a in task.actions:
-        added[list(a.add)] = True
-        deleted[list(a.delete)] = True
+        added.update(a.add)
+        deleted.update(a.delete)
         for e in a.cond:
-            added[list(e.add)] = True
-            deleted[list(e.delete)] = True
+            added.update(e.add)
+            deleted.update(e.delete)
+    init = set(task.init)
     out: list[Constraint] = []
-    init = task.init_bits()
     for i, name in enumerate(task.features):
-        if not reached[i]:
-            why = "no ground action adds it" if not added[i] else "unreachable in the delete relaxation"
+        if i not in reached:
+            why = "no ground action adds it" if i not in added else "unreachable in the delete relaxation"
             out.append(Constraint("static", "fixed_false", f"{name} is false initially and {why}", (name,)))
-        elif init[i] and not deleted[i]:
+        elif i in init and i not in deleted:
             out.append(Constraint("static", "fixed_true", f"{name} is true initially and no action deletes it", (name,)))
     return tuple(out)

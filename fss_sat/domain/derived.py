@@ -27,6 +27,7 @@ from collections.abc import Sequence
 from fss_sat.domain import dnf as D
 from fss_sat.domain.instantiate import Grounder
 from fss_sat.domain.lift import DerivedRule
+from fss_sat.domain.model import LiftedLiteral
 from fss_sat.errors import GroundingError, PddlError
 from fss_sat.features import Atom
 
@@ -82,7 +83,7 @@ class DerivedTable:
         for r in rules:
             same = [lit for lit in r.body if self.strata.get(lit.atom.predicate) == level]
             other = [lit for lit in r.body if self.strata.get(lit.atom.predicate) != level]
-            for combo in itertools.product(*(g.objects_of(t) for _, t in r.params)):
+            for combo in self._bindings(r, other):
                 env = {v: o for (v, _), o in zip(r.params, combo)}
                 try:
                     base = g.conjunction(other, env)
@@ -92,18 +93,68 @@ class DerivedTable:
                     ground.append((g.atom(r.head, env), base, tuple(g.atom(lit.atom, env) for lit in same), r))
         heads = list(dict.fromkeys(h for h, _, _, _ in ground))
         cur: dict[Atom, D.DNF] = {h: D.FALSE for h in heads}
+        # Jacobi iteration from all-false. A ground rule's conjunction, and a head's disjunction,
+        # is recomputed only when the DNFs it reads changed in the last round: a value that did
+        # not change gives the same result, so each round's values are what a full round gives.
+        deps_of = [tuple(cur.get(d, D.FALSE) for d in deps) for _, _, deps, _ in ground]
+        conj: list[D.DNF | None] = [None] * len(ground)
+        by_head: dict[Atom, list[int]] = {h: [] for h in heads}
+        for k, (head, _, _, _) in enumerate(ground):
+            by_head[head].append(k)
+        dirty = set(range(len(ground)))
         while True:
             self._dnf.update(cur)
-            parts: dict[Atom, list[D.DNF]] = {h: [] for h in heads}
-            for head, base, deps, r in ground:
+            for k in sorted(dirty):
+                head, base, deps, r = ground[k]
                 try:
-                    parts[head].append(D.conjoin(base, *(cur.get(d, D.FALSE) for d in deps)))
+                    conj[k] = D.conjoin(base, *deps_of[k])
                 except D.TooLarge as exc:
                     raise GroundingError(f"{r.where}: derived predicate '{r.head.predicate}' has {exc}") from None
-            try:
-                new = {h: D.disjoin(*parts[h]) for h in heads}
-            except D.TooLarge as exc:
-                raise GroundingError(f"{rules[0].where}: derived predicate '{rules[0].head.predicate}' has {exc}") from None
+            touched = {ground[k][0] for k in dirty}
+            new = dict(cur)
+            for h in heads:
+                if h not in touched:
+                    continue
+                try:
+                    new[h] = D.disjoin(*(conj[k] for k in by_head[h]))
+                except D.TooLarge as exc:
+                    raise GroundingError(f"{rules[0].where}: derived predicate '{rules[0].head.predicate}' has {exc}") from None
             if new == cur:
                 return
+            changed = {h for h in heads if new[h] != cur[h]}
             cur = new
+            dirty = set()
+            for k, (_, _, deps, _) in enumerate(ground):
+                if any(d in changed for d in deps):
+                    deps_of[k] = tuple(cur.get(d, D.FALSE) for d in deps)
+                    dirty.add(k)
+
+    def _bindings(self, r: DerivedRule, other: Sequence[LiftedLiteral]):
+        """The bindings of `r`'s parameters (cross product of their types, in object order)
+        that no literal of `other` rules out on its own, checked as soon as its variables are
+        bound. Only literals that cannot raise are checked (not a negated derived atom, whose
+        DNF may grow too large), and only up to the first that can, so a binding skipped here
+        is one whose `conjunction(other)` is false without raising."""
+        g = self._grounder
+        pos = {v: i for i, (v, _) in enumerate(r.params)}
+        checks: list[list[LiftedLiteral]] = [[] for _ in range(len(r.params) + 1)]
+        for lit in other:
+            if not lit.positive and self.defines(lit.atom.predicate):
+                break
+            checks[max((pos[a] + 1 for a in lit.atom.args if a in pos), default=0)].append(lit)
+        domains = [g.objects_of(t) for _, t in r.params]
+        env: dict[str, str] = {}
+        names = [v for v, _ in r.params]
+
+        def rec(depth: int):
+            if any(not g.literal(lit, env) for lit in checks[depth]):
+                return
+            if depth == len(names):
+                yield tuple(env[v] for v in names)
+                return
+            for o in domains[depth]:
+                env[names[depth]] = o
+                yield from rec(depth + 1)
+            env.pop(names[depth], None)
+
+        return rec(0)

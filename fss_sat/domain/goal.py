@@ -16,11 +16,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from fss_sat.domain import dnf as D
 from fss_sat.features import Atom
+
+if TYPE_CHECKING:  # states are bool arrays; checking a goal needs no numpy of its own
+    import numpy as np
 
 
 @dataclass(frozen=True, slots=True)
@@ -30,8 +32,8 @@ class Cube:
     pos: tuple[int, ...]
     neg: tuple[int, ...]
 
-    def holds(self, bits: np.ndarray) -> bool:
-        return bool(bits[list(self.pos)].all()) and not bool(bits[list(self.neg)].any())
+    def holds(self, bits: np.ndarray | Sequence[bool]) -> bool:
+        return all(bits[i] for i in self.pos) and not any(bits[i] for i in self.neg)
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,7 +69,7 @@ class Goal:
         rest = [[i + 1 for i in c.pos] + [-(i + 1) for i in c.neg] for c in self.cubes] or [[]]
         return D.absorb(shared + r for r in rest)
 
-    def satisfied(self, bits: np.ndarray) -> bool:
+    def satisfied(self, bits: np.ndarray | Sequence[bool]) -> bool:
         if not (self.static_ok and Cube(self.pos, self.neg).holds(bits)):
             return False
         return not self.cubes or any(c.holds(bits) for c in self.cubes)

@@ -150,9 +150,14 @@ def relaxed_exploration(
 
 def relaxed_prune(actions: Sequence[GroundAction], init: Iterable[int]) -> tuple[GroundAction, ...]:
     """The ground actions applicable in the delete relaxation from `init`, in their order."""
+    return tuple(a for a, live in zip(actions, relaxed_actions(actions, init)) if live)
+
+
+def relaxed_actions(actions: Sequence[GroundAction], init: Iterable[int]) -> list[bool]:
+    """Per ground action, whether it is applicable in the delete relaxation from `init`."""
     need, _ = _relaxed_counts(actions, init)
     starts = accumulate((1 + len(a.cond) for a in actions), initial=0)  # each action's trigger
-    return tuple(a for a, k in zip(actions, starts) if need[k] == 0)
+    return [need[k] == 0 for _, k in zip(actions, starts)]
 
 
 def relaxed_atoms(actions: Sequence[GroundAction], init: Iterable[int]) -> set[int]:
