@@ -36,6 +36,7 @@ import json
 import re
 import shutil
 import statistics
+import os
 import subprocess
 import sys
 import tempfile
@@ -76,7 +77,9 @@ def run_timed(cmd: list[str], timeout: float, cwd: Path) -> tuple[float | None, 
     """(wall seconds or None, '' or why it failed) of one process, stdout discarded."""
     start = time.perf_counter()
     try:
-        r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=timeout, cwd=cwd)
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}  # both sides use bytecode caches
+        r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, timeout=timeout, cwd=cwd,
+                           env=env)
     except subprocess.TimeoutExpired:
         return None, "timeout"
     elapsed = time.perf_counter() - start

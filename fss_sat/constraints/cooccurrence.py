@@ -4,8 +4,8 @@ Two features that are each true in some given state but never true together form
 From all reachable states the mutexes are sound; from observed ground truth they reflect what
 was observed. Features never true in the given states are left to the static rule.
 
-States come as a bool matrix (BLAS counts the co-occurrences) or, from a BFS small enough to
-run in plain Python (`fss_sat.statespace.search`), as ints with bit i for feature i; both give
+States come as a bool matrix (packed into bit columns) or, from a BFS small enough to run in
+plain Python (`fss_sat.statespace.search`), as ints with bit i for feature i; both give
 the same pairs in the same order.
 """
 
@@ -30,14 +30,26 @@ def cooccurrence_matrix(states: np.ndarray) -> np.ndarray:
 
 
 def never_cooccurring_pairs(states: np.ndarray) -> np.ndarray:
-    """Pairs `(i, j)`, `i < j`, both observed true somewhere but never together; lexicographic order."""
+    """Pairs `(i, j)`, `i < j`, both observed true somewhere but never together; lexicographic order.
+
+    Each observed feature's column is packed into 64-bit words over the states, and one pass
+    per feature ANDs its column with every later one: F^2 S / 64 word operations, with no BLAS
+    call (a float product `M.T @ M` is no faster and, with BLAS threads contending for busy
+    cores, can be a hundred times slower)."""
     import numpy as np
 
-    C = cooccurrence_matrix(states)
-    seen = np.diag(C) > 0
-    mask = (C == 0) & seen[:, None] & seen[None, :]
-    i, j = np.nonzero(np.triu(mask, k=1))
-    return np.stack([i, j], axis=1)
+    M = np.asarray(states, dtype=bool)
+    idx = np.flatnonzero(M.any(axis=0))
+    n_bytes = -(-M.shape[0] // 64) * 8
+    cols = np.zeros((idx.size, n_bytes), dtype=np.uint8)
+    cols[:, : -(-M.shape[0] // 8)] = np.packbits(M[:, idx].T, axis=1)
+    words = cols.view(np.uint64)
+    out = [np.zeros((0, 2), dtype=np.int64)]
+    for a in range(idx.size - 1):
+        apart = np.flatnonzero(~(words[a] & words[a + 1 :]).any(axis=1))
+        if apart.size:
+            out.append(np.stack([np.full(apart.size, idx[a]), idx[a + 1 + apart]], axis=1))
+    return np.concatenate(out)
 
 
 def never_cooccurring_bit_pairs(rows: Iterable[int], n_features: int) -> list[tuple[int, int]]:
