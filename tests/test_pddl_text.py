@@ -154,7 +154,7 @@ def test_a_disjunctive_goal_is_exact_and_an_ungrounded_quantifier_is_refused_wit
     goal = goal_of(ForallCondition(Predicate("on", x), [x]), {a: i for i, a in enumerate(t.atoms)}, t.static_atoms)
     assert goal.unsupported.startswith("the goal uses ForallCondition")
     with pytest.raises(InputError, match="<problem string>: the goal uses ForallCondition .* grounding over the objects"):
-        replace(t, goal=goal).goal_satisfied({"on(a)": True, "on(b)": True})
+        replace(t, goal_spec=goal).goal_satisfied({"on(a)": True, "on(b)": True})
 
 
 def test_static_goal_literals_are_decided_at_load():

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+import threading
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -15,6 +16,7 @@ if TYPE_CHECKING:
     from fss_sat.domain.goal import Goal
 
 ROOT_TYPE = "object"
+_GOAL_LOCK = threading.Lock()  # a lazily grounded goal is computed once, whichever thread asks first
 
 
 @dataclass(frozen=True, slots=True)
@@ -147,7 +149,7 @@ class Task:
     init: tuple[int, ...]
     domain_text: str = ""  # the PDDL sources, for planners and `with_init`
     problem_text: str = ""
-    goal: Goal | None = None
+    goal_spec: Goal | Callable[[], Goal] | None = field(default=None, repr=False)  # see `goal`
     static_init: tuple[Atom, ...] = ()  # true static atoms in `:init` source order
     init_span: tuple[int, int] | None = None  # characters of the `(:init ...)` block in problem_text
     cost_metric: bool = False  # `(:metric minimize (total-cost))`: `GroundAction.cost` is the file's
@@ -162,6 +164,25 @@ class Task:
         object.__setattr__(self, "index", {n: i for i, n in enumerate(names)})
         first: dict[str, int] = {}
         object.__setattr__(self, "canonical", tuple(first.setdefault(str(a), k) for k, a in enumerate(self.actions)))
+
+    @property
+    def goal(self) -> Goal | None:
+        """The problem's goal over features. A goal over derived atoms can take seconds to
+        ground into its normal form, and features and constraints never need it, so `load_task`
+        may leave it as a function (`goal_spec`) that runs here, once, on first use."""
+        spec = self.goal_spec
+        if callable(spec):
+            with _GOAL_LOCK:
+                spec = self.goal_spec
+                if callable(spec):
+                    spec = spec()
+                    object.__setattr__(self, "goal_spec", spec)
+        return spec
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["goal_spec"] = self.goal  # a pickled task carries its goal, not the function
+        return state
 
     @property
     def n_features(self) -> int:

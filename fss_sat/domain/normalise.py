@@ -210,17 +210,39 @@ def axiomatise(f: Formula, types: Mapping[str, tuple[str, ...]], base: str, *,
 
 
 def _absorb(ds: list[Disjunct]) -> list[Disjunct]:
-    """Drop duplicates and disjuncts containing the literals of one without hidden variables."""
-    plain = [frozenset(l) for h, l in ds if not h]
+    """Drop duplicates and disjuncts containing the literals of one without hidden variables.
+
+    Each plain disjunct is indexed by its rarest literal, so a disjunct is tested only against
+    those whose rarest literal it contains (the all-pairs test was quadratic)."""
+    plain = {frozenset(l) for h, l in ds if not h}
+    has_true = frozenset() in plain
+    count: dict[LiftedLiteral, int] = {}
+    for p in plain:
+        for lit in p:
+            count[lit] = count.get(lit, 0) + 1
+    by_literal: dict[LiftedLiteral, list[frozenset[LiftedLiteral]]] = {}
+    for p in plain:
+        if p:
+            by_literal.setdefault(min(p, key=count.__getitem__), []).append(p)
     out: list[Disjunct] = []
     seen: set[Disjunct] = set()
     for h, l in ds:
+        if (h, l) in seen:
+            continue
         key = frozenset(l)
-        if (h, l) in seen or any(p < key or (h and p <= key) for p in plain):
+        if has_true and (key or h):
+            continue
+        if any(p < key or (h and p <= key) for lit in key for p in by_literal.get(lit, ())):
             continue
         seen.add((h, l))
         out.append((h, l))
     return out
+
+
+def _share_no_literal(a: list[Disjunct], b: list[Disjunct]) -> bool:
+    """Whether no literal occurs in a disjunct of `a` and in one of `b`."""
+    seen = {lit for _, lits in a for lit in lits}
+    return not any(lit in seen for _, lits in b for lit in lits)
 
 
 def _product(parts: list[list[Disjunct]], where: str) -> list[Disjunct]:
@@ -232,7 +254,9 @@ def _product(parts: list[list[Disjunct]], where: str) -> list[Disjunct]:
             continue
         if len(out) * len(p) > MAX_DISJUNCTS * 4:
             raise _too_many(where)
-        out = _absorb([(h1 + h2, l1 + l2) for h1, l1 in out for h2, l2 in p])
+        pairs = [(h1 + h2, l1 + l2) for h1, l1 in out for h2, l2 in p]
+        # Both factors are absorbed; with no literal in common, so is their product.
+        out = pairs if _share_no_literal(out, p) else _absorb(pairs)
         if len(out) > MAX_DISJUNCTS:
             raise _too_many(where)
     return out

@@ -10,7 +10,7 @@ own fields (`dataclasses.replace`), so what a stage needs is named, not passed p
 from __future__ import annotations
 
 import itertools
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -304,7 +304,7 @@ def assemble(ctx: LoadContext, timings: Mapping[str, float] | None = None) -> Ta
         init=ctx.init,
         domain_text=ctx.dtext,
         problem_text=ctx.ptext,
-        goal=goal(ctx),
+        goal_spec=goal(ctx),
         static_init=tuple(dict.fromkeys(a for a in ctx.init_atoms if not pred_map[a.predicate].fluent)),
         init_span=span(ctx.ptree, "init"),
         cost_metric=ctx.pcosts.metric,
@@ -312,8 +312,10 @@ def assemble(ctx: LoadContext, timings: Mapping[str, float] | None = None) -> Ta
     )
 
 
-def goal(ctx: LoadContext) -> Goal:
-    """The goal: `goal_of` for a conjunction of literals without derived atoms, else normalised."""
+def goal(ctx: LoadContext) -> Goal | Callable[[], Goal]:
+    """The goal: `goal_of` for a conjunction of literals without derived atoms, else normalised:
+    lifted here (so errors name the file at load time), grounded by the function returned
+    (`Task.goal` runs it on first use: grounding derived atoms' normal forms is the slow part)."""
     lf = ctx.lifter
     grounder = ctx.grounder
     found = goal_of(ctx.pddl_problem.goal, grounder.index, grounder.static_true, ctx.original)
@@ -324,8 +326,18 @@ def goal(ctx: LoadContext) -> Goal:
     goal_lifter = Lifter(ctx.ppath, lf.arity, frozenset(ctx.objects), ctx.derived, lf.objects_of, lf.static, lf.types,
                          lf.matches)
     try:
-        return goal_from(lift_goal(subtrees(ctx.ptree, "goal")[0], goal_lifter), grounder)
+        lifted = lift_goal(subtrees(ctx.ptree, "goal")[0], goal_lifter)
     except RecursionError:
         raise PddlError(f"{goal_lifter.path}:1:1: the goal is nested too deeply to normalise") from None
-    except D.TooLarge as exc:
-        return Goal((), (), False, f"the goal has {exc} in disjunctive normal form")
+
+    def ground_goal() -> Goal:
+        try:
+            return goal_from(lifted, grounder)
+        except RecursionError:
+            raise PddlError(f"{goal_lifter.path}:1:1: the goal is nested too deeply to ground") from None
+        except D.TooLarge as exc:
+            return Goal((), (), False, f"the goal has {exc} in disjunctive normal form")
+
+    if not heads & ctx.derived:
+        return ground_goal()  # no derived atom: grounding is as cheap as lifting
+    return ground_goal
