@@ -397,9 +397,10 @@ def _check_cap(task: Task, cap: int, total: int, n_new: int, n_frontier: int, fo
         raise StateSpaceError(
             f"{task.name}: more than {cap} reachable states (max_states); raise the cap or use constraint-based methods"
         )
-    if forecast and n_new > n_frontier and total + n_new**2 / n_frontier > cap:
+    growth = n_new / n_frontier
+    if forecast and growth > 1 and total + n_new * growth * (1 + growth) > cap:  # two more layers at this growth
         raise StateSpaceError(
-            f"{task.name}: BFS forecast to pass {cap} reachable states (max_states) at depth {level + 1}; "
+            f"{task.name}: BFS forecast to pass {cap} reachable states (max_states) by depth {level + 2}; "
             "raise the cap or use constraint-based methods"
         )
 
@@ -482,10 +483,11 @@ class StateSpace:
         """BFS from the initial state; past `max_states` states a `StateSpaceError`.
 
         With `forecast`, it also stops (same error) as soon as the layers grow fast enough that
-        the next layer would pass the cap: the states so far plus the last layer times its
-        growth over the layer before. That saves computing the layer that passes it, for
-        callers that only use a complete BFS (`cooc`); it can stop a BFS whose layers would
-        have shrunk in time, never one that passes the cap.
+        the next two layers would pass the cap: the states so far plus the last layer grown
+        twice more by its growth over the layer before. That saves computing the layers that
+        pass it, for callers that only use a complete BFS (`cooc`, where a BFS given up costs
+        as much as one finished); it can stop a BFS whose layers would have shrunk in time,
+        never one that passes the cap.
 
         `progress(n, None)` is called after each layer with the number of states found so far
         (the total is unknown until the search ends); the library itself never prints.
