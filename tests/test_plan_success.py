@@ -52,7 +52,7 @@ class ScriptedPlanner:
                 if nxt not in prev:
                     prev[nxt] = (cur, str(a))
                     queue.append(nxt)
-        return Outcome("no_plan", None)
+        return Outcome("unsolvable", None)
 
 
 def test_scorer_plans_each_distinct_state_once_and_executes_from_the_truth():

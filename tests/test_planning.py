@@ -1,6 +1,7 @@
-"""fss_sat.planning: pyperplan plans (through unified-planning) from estimated states, run on the truth.
+"""fss_sat.planning: plans on the ground task (Fast Downward through up-fast-downward), from
+estimated states, run on the truth.
 
-Real unified-planning and pyperplan, no mocks. Plans are checked twice: by `execute` (the
+Real unified-planning and engines, no mocks. Plans are checked twice: by `execute` (the
 task's own ground actions) and by unified-planning's sequential plan validator on the
 original PDDL (equality included), so the two judge each other.
 """
@@ -21,6 +22,9 @@ INIT_CASES = [
     ("blocksworld", "p04"), ("tables", "p01"), ("gripper", "p02"),
     ("hanoi", "p03"), ("hanoi", "p04"), ("containers", "p04"), ("realrobot", "p02"),
 ]  # fmt: skip
+
+
+pytestmark = pytest.mark.planner
 
 
 @pytest.fixture(scope="module")
@@ -82,7 +86,7 @@ def test_invalid_estimated_state(planner):
     est |= {"at-robby(rooma)": True, "carry(ball1,left)": True, "carry(ball2,left)": True, "free(right)": True}
     truth = t.bits_from_atoms(["at-robby(rooma)", "carry(ball1,left)", "at(ball2,rooma)", "free(right)"])
     out, ok = plan_success(t, est, truth, planner)
-    assert out.status in ("found", "no_plan")
+    assert out.status in ("found", "unsolvable")
     if out.found:
         assert ok == execute(t, truth, out.plan) == validator_says(t, truth, out.plan)
         assert execute(t, est, out.plan) == validator_says(t, est, out.plan)
@@ -94,8 +98,8 @@ def test_goal_already_holds_gives_empty_plan(planner):
     t = task("tables", "p01")
     m = space("tables", "p01").bit_matrix()
     goal_state = next(s for s in m if t.goal_satisfied(s))
-    out = planner.plan_text(t.domain_text, t.with_init(goal_state))
-    assert (out.status, out.plan) == ("found", ())
+    out = planner.plan_state(t, goal_state)
+    assert (out.status, out.plan, out.cost, out.engine) == ("found", (), 0, "")
     assert execute(t, goal_state, ()) and not execute(t, t.init_bits(), ())
 
 
@@ -108,8 +112,8 @@ def test_execute_rejects_bad_steps_and_input():
     assert not execute(t, init, ["pick-up(milk-carton,black-table)"])  # precondition fails
     assert not execute(t, init, [*good, "put-down(milk-carton,white-table)"])
     assert not execute(t, init, None)
-    steps = plan(t, init)
-    assert isinstance(steps, list) and execute(t, init, steps)
+    steps = list(plan(t, init).plan)
+    assert execute(t, init, steps)
     assert execute(t, dict(zip(t.features, init)), [s.upper().replace(",", ", ") for s in steps]) is True
     with pytest.raises(InputError, match="shape"):
         execute(t, init[:-1], good)
@@ -122,12 +126,11 @@ def test_execute_rejects_bad_steps_and_input():
 
 
 def test_timeout_kills_worker_and_next_call_works():
-    hard = task("blocksworld", "p08")  # about 0.7 s for gbf + hff
+    hard = task("blocksworld", "p08")  # about 0.3 s: Fast Downward's start-up alone passes 0.05 s
     easy = task("tables", "p01")
     with Planner(timeout=0.05, cache=0) as p:
         out = p.plan_state(hard, hard.init_bits())
-        assert out.status == "timeout" and out.plan is None and out.seconds >= 0.05
-        assert p._worker is None
+        assert out.status == "timeout" and out.plan is None and out.seconds >= 0.05 and out.message
         again = p.plan_state(easy, easy.init_bits(), timeout=30)
         assert again.found and execute(easy, easy.init_bits(), again.plan)
         dead = p._worker.proc
@@ -139,7 +142,7 @@ def test_timeout_kills_worker_and_next_call_works():
     assert proc.poll() is not None  # close() reaped the worker
 
 
-def test_unsolvable_goal_gives_none(planner, tmp_path):
+def test_unreachable_goal_is_unsolvable_without_an_engine(planner, tmp_path):
     t = task("hanoi", "p03")  # on(d3,d1): the largest disc on the smallest is a dead atom
     text = t.problem_text
     start = text.index("(:goal")
@@ -148,9 +151,8 @@ def test_unsolvable_goal_gives_none(planner, tmp_path):
     from fss_sat import load_task
 
     dead = load_task(tmp_path / "domain.pddl", tmp_path / "p.pddl")
-    assert plan(dead, dead.init_bits(), timeout=20) is None
-    out = planner.plan_state(dead, dead.init_bits())
-    assert out.status == "no_plan" and out.plan is None
+    out = plan(dead, dead.init_bits(), timeout=20)
+    assert (out.status, out.plan, out.engine) == ("unsolvable", None, "") and "on(d3,d1)" in out.message
 
 
 LIGHTS = """(define (domain lights)
@@ -178,7 +180,8 @@ def test_negative_preconditions_and_goals(planner, tmp_path):
         out = planner.plan_state(t, s)
         assert out.found and execute(t, s, out.plan) and validator_says(t, s, out.plan)
     stuck = t.bits_from_atoms(["lit(l2)", "lit(l3)"])  # l2 goes dark only by a swap into a dark l3
-    assert planner.plan_state(t, stuck).status == "no_plan"
+    out = planner.plan_state(t, stuck)  # relaxed-reachable, so an engine has to prove it
+    assert out.status == "unsolvable" and out.engine.startswith("fast-downward") and out.message
 
 
 def test_deterministic_and_cached(planner):
@@ -191,15 +194,15 @@ def test_deterministic_and_cached(planner):
         assert one.plan == first.plan and other.plan_state(t, s) is one
 
 
-def test_bad_arguments_and_bad_pddl(planner):
-    for kwargs in ({"timeout": 0}, {"timeout": float("nan")}, {"search": "dfs"}, {"heuristic": "h2"}, {"cache": -1}):
+def test_bad_arguments(planner):
+    for kwargs in ({"timeout": 0}, {"timeout": float("nan")}, {"engine": "lama"}, {"optimal": "yes"}, {"cache": -1}):
         with pytest.raises(InputError):
             Planner(**kwargs)
-    with pytest.raises(InputError, match="strings"):
-        planner.plan_text(None, "")
     t = task("tables", "p01")
-    out = planner.plan_text(t.domain_text, "(define (problem x) (:domain tables) (:init (broken")
-    assert isinstance(out, PlanOutcome) and out.status == "error" and out.message
+    with pytest.raises(InputError, match="shape"):
+        planner.plan_state(t, t.init_bits()[:-1])
+    with pytest.raises(InputError, match="optimal"):
+        planner.plan_state(t, t.init_bits(), optimal=1)
     assert planner.plan_state(t, t.init_bits()).found  # the worker survived
 
 
@@ -209,7 +212,7 @@ def test_import_is_cheap_and_exit_is_clean():
         "assert 'unified_planning' not in sys.modules\n"
         "from fss_sat import load_task\n"
         "t = load_task('tables', 'p01')\n"
-        "print(len(fp.plan(t, t.init_bits())))\n"
+        "print(len(fp.plan(t, t.init_bits()).plan))\n"
     )
     r = subprocess.run([sys.executable, "-W", "error", "-c", code], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert (r.returncode, r.stdout.strip(), r.stderr) == (0, "6", "")
@@ -258,8 +261,8 @@ def _bfs_plans(sp, start: int, rng, n: int):
 
 @pytest.mark.parametrize("name", ["briefcase", "elevator", "rooms"])
 def test_execute_runs_conditional_effects_and_the_applicable_copy(name):
-    """pyperplan plans no ADL task, so plans come from BFS: the shortest plan to the goal
-    executes, its strict prefixes do not, and random BFS paths end where `execute` says."""
+    """Plans from BFS: the shortest plan to the goal executes, its strict prefixes do not, and
+    random BFS paths end where `execute` says."""
     t, sp = _adl(name)
     rng = np.random.default_rng(0)
     for start in [0, *rng.choice(len(sp), size=5, replace=False).tolist()]:
@@ -288,3 +291,150 @@ def test_execute_is_false_when_no_copy_of_a_step_applies():
     assert not execute(t, init, ["stop(f2)"])
     assert not execute(t, init, ["up(f1,f2)", "stop(f3)"])  # stop(f3) needs the lift at f3
     assert not execute(t, init, ["stop(f9)"])  # no such ground action
+
+
+# ---------------------------------------------------------------- oracles: BFS, uniform-cost search, UP's validator
+
+
+def _search(t, start):
+    """Uniform-cost search over the task's own ground actions: {state: least cost} of every
+    state reachable from `start` (the oracle for found/unsolvable and for optimal costs)."""
+    import heapq
+
+    s0 = tuple(bool(x) for x in start)
+    best = {s0: 0}
+    heap = [(0, s0)]
+    while heap:
+        c, s = heapq.heappop(heap)
+        if c > best[s]:
+            continue
+        for a in t.applicable(np.array(s)):
+            n = tuple(bool(x) for x in t.apply(np.array(s), a))
+            if c + a.cost < best.get(n, float("inf")):
+                best[n] = c + a.cost
+                heapq.heappush(heap, (c + a.cost, n))
+    return best
+
+
+def _with_goal(t, tmp, rng):
+    """The task again, with a random goal of one to three feature literals written into its problem."""
+    from fss_sat import load_task
+
+    lits = []
+    for f in rng.sample(t.features, min(len(t.features), rng.randint(1, 3))):
+        name, _, rest = f.partition("(")
+        atom = f"({' '.join([name, *[a for a in rest.rstrip(')').split(',') if a]])})"
+        lits.append(atom if rng.random() < 0.7 else f"(not {atom})")
+    text = (tmp / "problem.pddl").read_text().replace("(:goal (and))", f"(:goal (and {' '.join(lits)}))")
+    (tmp / "goal.pddl").write_text(text)
+    return load_task(tmp / "domain.pddl", tmp / "goal.pddl")
+
+
+@pytest.mark.oracle
+@pytest.mark.parametrize("adl", [False, True], ids=["strips", "adl"])
+def test_random_tasks_plan_exactly_when_a_goal_is_reachable(planner, tmp_path, adl):
+    import random
+
+    from test_invariants import _random_task
+
+    rng = random.Random(4242 + adl)
+    checked = found = 0
+    while checked < 40:
+        base = _random_task(rng, tmp_path, adl=adl)
+        if base is None or not base.features:
+            continue
+        t = _with_goal(base, tmp_path, rng)
+        checked += 1
+        reach = _search(t, t.init_bits())
+        goal_costs = [c for s, c in reach.items() if t.goal_satisfied(np.array(s))]
+        out = planner.plan_state(t, t.init_bits(), optimal=True)
+        assert out.message or out.found
+        if not goal_costs:
+            assert out.status == "unsolvable", (out, (tmp_path / "domain.pddl").read_text())
+            continue
+        assert out.status == "found", (out, (tmp_path / "domain.pddl").read_text(), (tmp_path / "goal.pddl").read_text())
+        found += 1
+        assert execute(t, t.init_bits(), out.plan) and validator_says(t, t.init_bits(), out.plan)
+        assert out.cost == len(out.plan) == min(goal_costs)  # unit costs: optimal is shortest
+        fast = planner.plan_state(t, t.init_bits())
+        assert fast.found and execute(t, t.init_bits(), fast.plan) and validator_says(t, t.init_bits(), fast.plan)
+    assert found >= 10
+
+
+ROADS = """(define (domain roads)
+  (:requirements :strips :typing :action-costs)
+  (:types place)
+  (:predicates (at ?p - place) (road ?a - place ?b - place))
+  (:functions (total-cost) - number (length ?a - place ?b - place) - number)
+  (:action drive :parameters (?a - place ?b - place)
+    :precondition (and (at ?a) (road ?a ?b))
+    :effect (and (not (at ?a)) (at ?b) (increase (total-cost) (length ?a ?b)))))
+"""
+
+
+@pytest.mark.oracle
+def test_optimal_plans_cost_what_uniform_cost_search_finds(planner, tmp_path):
+    import random
+
+    from fss_sat import load_task
+
+    rng = random.Random(99)
+    (tmp_path / "d.pddl").write_text(ROADS)
+    for trial in range(8):
+        n = rng.randint(4, 7)
+        places = [f"c{i}" for i in range(n)]
+        roads = {(a, b): rng.randint(0, 9) for a in places for b in places if a != b and rng.random() < 0.45}
+        init = ["(at c0)"] + [f"(road {a} {b}) (= (length {a} {b}) {c})" for (a, b), c in roads.items()]
+        goal = f"c{n - 1}"
+        (tmp_path / "p.pddl").write_text(
+            f"(define (problem r{trial}) (:domain roads) (:objects {' '.join(places)} - place)"
+            f" (:init {' '.join(init)} (= (total-cost) 0)) (:goal (at {goal})) (:metric minimize (total-cost)))"
+        )
+        t = load_task(tmp_path / "d.pddl", tmp_path / "p.pddl")
+        reach = _search(t, t.init_bits())
+        costs = [c for s, c in reach.items() if t.goal_satisfied(np.array(s))]
+        out = planner.plan_state(t, t.init_bits(), optimal=True)
+        if not costs:
+            assert out.status == "unsolvable"
+            continue
+        assert out.found and out.cost == min(costs), (out, roads)
+        assert execute(t, t.init_bits(), out.plan) and validator_says(t, t.init_bits(), out.plan)
+        sat = planner.plan_state(t, t.init_bits())
+        assert sat.found and sat.cost >= out.cost and execute(t, t.init_bits(), sat.plan)
+
+
+FLIP = """(define (domain flip)
+  (:requirements :strips :negative-preconditions :conditional-effects)
+  (:predicates (on) (done) (blocked) (ready))
+  (:action flip :parameters () :precondition (ready) :effect (and (not (on)) (on) (done)))
+  (:action stuck :parameters () :precondition (and (blocked) (not (blocked))) :effect (done))
+  (:action toggle :parameters () :precondition (not (done))
+    :effect (and (when (on) (not (on))) (when (not (on)) (on)) (when (ready) (not (ready)))))
+  (:action arm :parameters () :precondition (not (ready)) :effect (ready)))
+"""
+
+
+def test_an_action_that_adds_and_deletes_an_atom_and_one_that_never_applies(planner, tmp_path):
+    """The add wins (as in fss_sat, Fast Downward and UP's validator); an action whose
+    precondition contradicts itself is dropped rather than passed to the engine."""
+    from fss_sat import load_task
+
+    (tmp_path / "d.pddl").write_text(FLIP)
+    (tmp_path / "p.pddl").write_text("(define (problem f) (:domain flip) (:init) (:goal (and (on) (done))))")
+    t = load_task(tmp_path / "d.pddl", tmp_path / "p.pddl")
+    for opt in (False, True):
+        out = planner.plan_state(t, t.init_bits(), optimal=opt)
+        assert out.found, out.message
+        assert execute(t, t.init_bits(), out.plan) and validator_says(t, t.init_bits(), out.plan)
+        assert out.plan[-1] == "flip()"
+
+
+def test_a_plan_that_fails_the_check_is_an_error_naming_the_step(monkeypatch):
+    from fss_sat.planning import planner as planner_module
+
+    t = task("tables", "p01")
+    gp = planner_module.ground_problem(t, tuple(int(i) for i in t.init_bits().nonzero()[0]))
+    first = next(k for k, a in enumerate(gp.actions) if str(t.actions[a.index]).startswith("put-down"))
+    out = planner_module.Planner._checked(t, t.init_bits(), gp, "found", (first,), "", "test-engine", 0.1)
+    assert (out.status, out.plan, out.engine) == ("error", None, "test-engine")
+    assert "step 1" in out.message and "precondition" in out.message

@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 from fss_sat.errors import FssSatError
 
-COMMANDS = ("domains", "features", "states", "compile", "sample", "check", "explain", "bench", "render", "demo")
+COMMANDS = ("domains", "features", "states", "compile", "sample", "check", "explain", "plan", "bench", "render", "demo")
 
 
 class _Parser(argparse.ArgumentParser):

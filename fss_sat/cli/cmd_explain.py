@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from fss_sat.cli.common import add_task_args, console, print_json, task_from
+from fss_sat.cli.common import add_state_args, add_task_args, console, print_json, state_from, task_from
 from fss_sat.errors import InputError
 
 if TYPE_CHECKING:  # pragma: no cover - the solver stack loads in `run`, not at `--help`
@@ -14,11 +14,7 @@ if TYPE_CHECKING:  # pragma: no cover - the solver stack loads in `run`, not at 
 def register(sub) -> None:
     p = sub.add_parser("explain", help="why a state is invalid: violated constraints, minimum flips, core")
     add_task_args(p)
-    p.add_argument(
-        "--state", metavar='"ATOM ATOM ..."', help="the true atoms, separated by spaces (no spaces inside an atom)"
-    )
-    p.add_argument("--state-file", metavar="STATES.csv", help="read the state from a States CSV")
-    p.add_argument("--row", type=int, metavar="N", help="0-based data row of --state-file (default: its only row)")
+    add_state_args(p)
     p.add_argument("--rules", default=None, help="constraint rules (default: all sound ones)")
     p.add_argument(
         "--max-states", type=int, default=200_000, help="BFS cap for the reachability check (default %(default)s)"
@@ -28,34 +24,14 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    if args.row is not None and not args.state_file:
-        raise InputError("--row needs --state-file")
     if (args.state is None) == (args.state_file is None):
         raise InputError("give exactly one of --state or --state-file")
     if args.max_states < 1:
         raise InputError(f"--max-states must be positive, got {args.max_states}")
     from fss_sat.debug import explain
-    from fss_sat.io import read_states
 
     task = task_from(args)
-    if args.state is not None:
-        state = args.state.split()
-        broken = [a for a in state if a.count("(") != a.count(")")]
-        if broken:
-            raise InputError(
-                f"--state: '{broken[0]}' is not a whole atom; atoms are separated by spaces, "
-                "so write them without inner spaces, e.g. on(a,b)"
-            )
-    else:
-        rows = read_states(task, args.state_file)
-        if args.row is None:
-            if rows.shape[0] != 1:
-                raise InputError(f"{args.state_file}: {rows.shape[0]} rows; choose one with --row N")
-            state = rows[0]
-        elif not 0 <= args.row < rows.shape[0]:
-            raise InputError(f"{args.state_file}: --row {args.row} is out of range [0, {rows.shape[0]})")
-        else:
-            state = rows[args.row]
+    state = state_from(args, task)
     ex = explain(task, state, rules=args.rules, max_states=args.max_states)
     if args.json:
         print_json(ex.to_json())

@@ -19,6 +19,43 @@ def add_task_args(p: argparse.ArgumentParser) -> None:
                    help="print the seconds of each loading stage (read, parse, ..., ground) to stderr")
 
 
+def add_state_args(p: argparse.ArgumentParser, default: str = "") -> None:
+    """`--state "ATOM ..."` or `--state-file S.csv [--row N]` (`state_from` reads them)."""
+    p.add_argument("--state", metavar='"ATOM ATOM ..."',
+                   help=f"the true atoms, separated by spaces (no spaces inside an atom){default}")
+    p.add_argument("--state-file", metavar="STATES.csv", help="read the state from a States CSV")
+    p.add_argument("--row", type=int, metavar="N", help="0-based data row of --state-file (default: its only row)")
+
+
+def state_from(args: argparse.Namespace, task: Task):
+    """The state that `add_state_args` options name: a list of true atoms or a bool row."""
+    from fss_sat.errors import InputError
+
+    if args.row is not None and not args.state_file:
+        raise InputError("--row needs --state-file")
+    if args.state is not None and args.state_file is not None:
+        raise InputError("give at most one of --state or --state-file")
+    if args.state is not None:
+        state = args.state.split()
+        broken = [a for a in state if a.count("(") != a.count(")")]
+        if broken:
+            raise InputError(
+                f"--state: '{broken[0]}' is not a whole atom; atoms are separated by spaces, "
+                "so write them without inner spaces, e.g. on(a,b)"
+            )
+        return state
+    from fss_sat.io import read_states
+
+    rows = read_states(task, args.state_file)
+    if args.row is None:
+        if rows.shape[0] != 1:
+            raise InputError(f"{args.state_file}: {rows.shape[0]} rows; choose one with --row N")
+        return rows[0]
+    if not 0 <= args.row < rows.shape[0]:
+        raise InputError(f"{args.state_file}: --row {args.row} is out of range [0, {rows.shape[0]})")
+    return rows[args.row]
+
+
 def add_strict_arg(p: argparse.ArgumentParser) -> None:
     """`--strict`: refuse what loading otherwise accepts with a warning (see `load_task`)."""
     p.add_argument(

@@ -152,6 +152,7 @@ class Task:
     goal_spec: Goal | Callable[[], Goal] | None = field(default=None, repr=False)  # see `goal`
     static_init: tuple[Atom, ...] = ()  # true static atoms in `:init` source order
     init_span: tuple[int, int] | None = None  # characters of the `(:init ...)` block in problem_text
+    numeric_init: tuple[str, ...] = ()  # the `(= (f ...) n)` entries of `:init`, kept by `with_init`
     cost_metric: bool = False  # `(:metric minimize (total-cost))`: `GroundAction.cost` is the file's
     timings: Mapping[str, float] = field(default_factory=dict, repr=False)  # seconds per `load_task` stage
     features: tuple[str, ...] = field(init=False)
@@ -318,7 +319,8 @@ class Task:
         """The problem as PDDL text with `state` as its `:init` (static atoms kept, byte-stable).
 
         Everything but the `(:init ...)` block is the problem's own text. The block lists the
-        true static atoms in source order, then the true features in canonical order.
+        true static atoms in source order, then the true features in canonical order, then
+        the numeric entries (action costs) of the original `:init`.
         """
         import numpy as np
 
@@ -328,7 +330,7 @@ class Task:
         if self.init_span is None or not self.problem_text:
             raise InputError(f"{self.name}: the task keeps no problem text to rewrite")
         atoms = [*self.static_init, *(self.atoms[i] for i in np.flatnonzero(bits))]
-        return replace_init(self.problem_text, self.init_span, atoms)
+        return replace_init(self.problem_text, self.init_span, atoms, self.numeric_init)
 
     def action_by_name(self, name: str) -> GroundAction:
         """The canonical (first) copy of the ground action `name` (case and spaces ignored).

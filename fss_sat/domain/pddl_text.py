@@ -14,8 +14,9 @@ def pddl_atom(atom: Atom) -> str:
     return "(" + " ".join((atom.predicate, *atom.args)) + ")"
 
 
-def replace_init(problem_text: str, span: tuple[int, int], atoms: list[Atom]) -> str:
-    """`problem_text` with the characters `span` (its `(:init ...)` block) replaced by `atoms`."""
-    body = "".join(f"    {pddl_atom(a)}\n" for a in atoms)
+def replace_init(problem_text: str, span: tuple[int, int], atoms: list[Atom], numeric: tuple[str, ...] = ()) -> str:
+    """`problem_text` with the characters `span` (its `(:init ...)` block) replaced by `atoms`
+    and then the `numeric` init entries, written as they are (`(= (total-cost) 0)`)."""
+    body = "".join(f"    {pddl_atom(a)}\n" for a in atoms) + "".join(f"    {n}\n" for n in numeric)
     start, end = span
     return f"{problem_text[:start]}(:init\n{body}  ){problem_text[end:]}"

@@ -307,9 +307,19 @@ def assemble(ctx: LoadContext, timings: Mapping[str, float] | None = None) -> Ta
         goal_spec=goal(ctx),
         static_init=tuple(dict.fromkeys(a for a in ctx.init_atoms if not pred_map[a.predicate].fluent)),
         init_span=span(ctx.ptree, "init"),
+        numeric_init=numeric_init(ctx),
         cost_metric=ctx.pcosts.metric,
         timings=timings if timings is not None else {},
     )
+
+
+def numeric_init(ctx: LoadContext) -> tuple[str, ...]:
+    """The problem's numeric `:init` entries as PDDL, names as written, in sorted order."""
+    values = dict(ctx.pcosts.values)
+    if ctx.pcosts.metric:
+        values.setdefault(("total-cost", ()), 0)
+    return tuple(f"(= ({' '.join(ctx.original(x) for x in (name, *args))}) {value})"
+                 for (name, args), value in sorted(values.items()))
 
 
 def goal(ctx: LoadContext) -> Goal | Callable[[], Goal]:

@@ -1,0 +1,134 @@
+"""What a planner receives: fss_sat's own ground task from one state, never the PDDL text.
+
+`ground_problem(task, state)` keeps the ground actions that can ever fire from `state` (the
+delete relaxation reaches their preconditions; none with a contradictory precondition), the
+goal as `Goal` reads it, and each action's cost. Because it is built from what `load_task`
+read and normalised, everything `load_task` accepts can be planned: STRIPS, ADL (conditional
+effects, quantifiers, derived atoms: all compiled into the ground actions) and action costs.
+
+PDDL lets an action add and delete one atom, and the add wins. A planner that reads effects
+one by one need not agree, so the conflict is settled here: a delete is kept only where no
+add of the same atom fires (`GroundEffectSpec.unless`).
+
+Questions the ground task settles are answered here without an engine (`Settled`): a goal
+that is false in every state or whose positive atoms the delete relaxation never reaches is
+`unsolvable`; a goal that already holds is `found` with the empty plan.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from fss_sat.domain.ground import relaxed_actions, relaxed_atoms
+
+if TYPE_CHECKING:  # pragma: no cover
+    from fss_sat.domain import Task
+    from fss_sat.domain.goal import Goal
+
+Cube = tuple[tuple[int, ...], tuple[int, ...]]  # (features true, features false)
+
+
+@dataclass(frozen=True, slots=True)
+class GroundEffectSpec:
+    """Set `atom` to `value` when the conjunction `when` (`pos`, `neg`) holds before the
+    action and none of the cubes of `unless` does (under those, an add of the same atom fires,
+    and the add wins)."""
+
+    atom: int
+    value: bool
+    when: Cube
+    unless: tuple[Cube, ...] = ()
+
+
+@dataclass(frozen=True, slots=True)
+class GroundActionSpec:
+    """One ground action as the engine sees it: `index` into `Task.actions`, precondition,
+    effects (plain ints, so it pickles cheaply to the planner process) and cost."""
+
+    index: int
+    pre: Cube
+    effects: tuple[GroundEffectSpec, ...]
+    cost: int
+
+
+@dataclass(frozen=True, slots=True)
+class GroundProblem:
+    """A propositional planning problem over the task's features."""
+
+    name: str
+    n_features: int
+    init: tuple[int, ...]  # the true features of the start state
+    actions: tuple[GroundActionSpec, ...]
+    goal: Cube  # features every goal state has true / false
+    goal_cubes: tuple[Cube, ...]  # and at least one of these, when not empty
+    metric: bool  # minimise total cost (`(:metric minimize (total-cost))`), else plan length
+
+    @property
+    def has_conditional_effects(self) -> bool:
+        return any(e.when != ((), ()) or e.unless for a in self.actions for e in a.effects)
+
+
+@dataclass(frozen=True, slots=True)
+class Settled:
+    """An answer the ground task gives without an engine: `status` and why."""
+
+    status: str  # "found" (the empty plan) or "unsolvable"
+    message: str
+
+
+def ground_problem(task: Task, true_features: tuple[int, ...]) -> GroundProblem | Settled:
+    """The planning problem from the state whose true features are `true_features`."""
+    goal = task.goal
+    assert goal is not None and not goal.unsupported  # the caller answers those
+    if not goal.static_ok:
+        return Settled("unsolvable", "the goal is false in every state (a static or equality literal of it fails)")
+    state = set(true_features)
+    if _holds(goal, state):
+        return Settled("found", "the goal already holds in the state")
+    live = [k for k, ok in enumerate(relaxed_actions(task.actions, true_features)) if ok]
+    reached = relaxed_atoms([task.actions[k] for k in live], true_features)
+    missing = [i for i in goal.pos if i not in reached]
+    if missing:
+        return Settled("unsolvable", f"goal atom '{task.features[missing[0]]}' is unreachable even ignoring deletes")
+    if goal.cubes and not any(set(c.pos) <= reached for c in goal.cubes):
+        return Settled("unsolvable", "no case of the goal is reachable even ignoring deletes")
+    actions = tuple(_spec(task, k) for k in live if not set(task.actions[k].pre_pos) & set(task.actions[k].pre_neg))
+    return GroundProblem(
+        name=task.name,
+        n_features=task.n_features,
+        init=tuple(sorted(state)),
+        actions=actions,
+        goal=(goal.pos, goal.neg),
+        goal_cubes=tuple((c.pos, c.neg) for c in goal.cubes),
+        metric=task.cost_metric,
+    )
+
+
+def _holds(goal: Goal, state: set[int]) -> bool:
+    def cube(pos, neg) -> bool:
+        return all(i in state for i in pos) and not any(i in state for i in neg)
+
+    return cube(goal.pos, goal.neg) and (not goal.cubes or any(cube(c.pos, c.neg) for c in goal.cubes))
+
+
+def _spec(task: Task, k: int) -> GroundActionSpec:
+    """Action `k` with every delete guarded by the adds of the same atom (add wins)."""
+    a = task.actions[k]
+    always = ((), ())
+    adds: dict[int, list[Cube]] = {}
+    for i in a.add:
+        adds.setdefault(i, []).append(always)
+    for e in a.cond:
+        for i in e.add:
+            adds.setdefault(i, []).append((e.pos, e.neg))
+    effects = [GroundEffectSpec(i, True, always) for i in a.add]
+    effects += [GroundEffectSpec(i, False, always, tuple(adds.get(i, ()))) for i in a.delete]
+    for e in a.cond:
+        when = (e.pos, e.neg)
+        effects += [GroundEffectSpec(i, True, when) for i in e.add]
+        for i in e.delete:
+            guards = adds.get(i, ())
+            if always not in guards and when not in guards:  # else an add of it always fires with it
+                effects.append(GroundEffectSpec(i, False, when, tuple(guards)))
+    return GroundActionSpec(k, (a.pre_pos, a.pre_neg), tuple(effects), a.cost)
