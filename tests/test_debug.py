@@ -364,3 +364,41 @@ def test_buggy_walkthrough_cli():
     r = run_cli("explain", *BUGGY, "--state", "on(a,b) ontable(b) ontable(c) clear(a) clear(c) handempty()")
     assert r.returncode == 0, r.stderr
     assert "INVALID" in r.stdout and "holding(a)" in r.stdout and "incomplete" in r.stdout
+
+
+# ---------------------------------------------------------------- static and derived atoms in the given state
+
+
+def test_explain_judges_static_atoms_it_is_given():
+    """hanoi p03: the init plus `smaller(d1,d3)`, false in :init, is INVALID with that reason."""
+    from fss_sat.debug import explain
+
+    t = task("hanoi", "p03")
+    init = list(t.atoms_from_bits(t.init_bits()))
+    ex = explain(t, [*init, "smaller(d1,d3)"])
+    assert not ex.valid and ex.features_valid
+    assert "smaller(d1,d3): static atom false in :init" in ex.wrong_atoms
+    statics = [str(a) for a in sorted(t.static_atoms, key=str)]
+    assert explain(t, [*init, *statics]).valid  # every true static atom, none false
+    short = explain(t, [*init, *statics[1:]])
+    assert not short.valid and short.wrong_atoms == (f"{statics[0]}: static atom true in :init and missing",)
+    assert explain(t, init).valid  # no static atom named: statics come from :init
+    assert explain(t, t.init_bits()).valid
+
+
+def test_explain_judges_derived_atoms_against_their_rules(tmp_path):
+    from fss_sat import load_task
+    from fss_sat.debug import explain
+
+    from test_normalise import DERIVED_GOAL_DOMAIN, DERIVED_GOAL_PROBLEM
+
+    (tmp_path / "d.pddl").write_text(DERIVED_GOAL_DOMAIN)
+    (tmp_path / "p.pddl").write_text(DERIVED_GOAL_PROBLEM)
+    t = load_task(tmp_path / "d.pddl", tmp_path / "p.pddl")  # lit(x) is derived from on(x)
+    assert explain(t, ["on(a)", "lit(a)"]).valid
+    wrong = explain(t, ["on(a)", "lit(b)"])
+    assert not wrong.valid
+    assert wrong.wrong_atoms == ("lit(b): derived atom false in this state by its rules",
+                                 "lit(a): derived atom true in this state by its rules and missing")
+    with pytest.raises(InputError, match="unknown atom"):
+        explain(t, ["on(a)", "shines(a)"])

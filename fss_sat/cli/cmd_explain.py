@@ -45,15 +45,20 @@ def render(ex: Explanation) -> None:
     from rich.table import Table
 
     out = console()
+    ok = ex.valid if ex.features_valid is None else ex.features_valid
     if ex.check == "bfs":
-        how = "reachable from :init (BFS)" if ex.valid else "not reachable from :init (BFS)"
+        how = "reachable from :init (BFS)" if ok else "not reachable from :init (BFS)"
     else:
-        how = ("satisfies" if ex.valid else "violates") + " the constraints (no BFS: more than --max-states states)"
+        how = ("satisfies" if ok else "violates") + " the constraints (no BFS: more than --max-states states)"
+    if ex.wrong_atoms:
+        how = f"features: {how}"
     head = Table(title=f"{ex.task}: state is {'VALID' if ex.valid else 'INVALID'}", show_header=False)
     head.add_column("")
     head.add_column("")
     head.add_row("true atoms", " ".join(ex.state) or "(none)")
     head.add_row("check", how)
+    for why in ex.wrong_atoms:
+        head.add_row("wrong atom", why)
     broken = "all satisfied" if ex.satisfies_constraints else f"{len(ex.violated)} violated"
     head.add_row("constraints", f"{ex.n_constraints}, {broken}")
     out.print(head)

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from fss_sat.cli.common import add_task_args, task_from
+from fss_sat.cli.common import add_task_args, check_output_dir, task_from
+from fss_sat.errors import InputError
 
 
 def register(sub) -> None:
@@ -20,6 +21,9 @@ def run(args) -> int:
     from fss_sat.io import read_states
     from fss_sat.scenes import CAMERA, CLEAN, layout_for, render_states, write_pngs
 
+    if args.seed is not None and args.seed < 0:
+        raise InputError(f"--seed must be a non-negative integer, got {args.seed}")
+    check_output_dir(args.output, "images")
     task = task_from(args)
     layout = layout_for(task)
     states = read_states(task, args.states)

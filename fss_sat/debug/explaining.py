@@ -9,9 +9,10 @@ from collections.abc import Iterable, Sequence
 import numpy as np
 
 from fss_sat.constraints.base import Constraint
-from fss_sat.debug.common import _constraints, _space, state_bits, violations
+from fss_sat.debug.common import _constraints, _is_feature_name, _space, state_bits, violations
 from fss_sat.debug.reports import CoreItem, Explanation
 from fss_sat.domain import Task
+from fss_sat.features import parse_atom
 from fss_sat.encode import Encoding, encode
 from fss_sat.errors import SolverError
 
@@ -90,6 +91,7 @@ def explain(
     reachability when the space has at most `max_states` states, else constraint satisfaction.
     """
     bits = state_bits(task, state)
+    wrong = judge_atoms(task, state, bits)
     space = _space(task, max_states)
     cons = _constraints(task, constraints, rules, reachable=space if space is not None else max_states)
     enc = encode(task, cons)
@@ -109,7 +111,8 @@ def explain(
     return Explanation(
         task=task.name,
         state=task.atoms_from_bits(bits),
-        valid=space.contains(bits) if space is not None else sat,
+        valid=(space.contains(bits) if space is not None else sat) and not wrong,
+        features_valid=space.contains(bits) if space is not None else sat,
         check="bfs" if space is not None else "constraints",
         satisfies_constraints=sat,
         violated=viol,
@@ -119,4 +122,36 @@ def explain(
         nearest_reachable_flips=nearest,
         mus=mus,
         n_constraints=len(cons),
+        wrong_atoms=wrong,
     )
+
+
+def judge_atoms(task: Task, state, bits: np.ndarray) -> tuple[str, ...]:
+    """`atom: why` for each atom the state gets wrong that is not a feature.
+
+    Given as names, a static atom false in `:init` is wrong, and a derived atom that its rules
+    make false in the state. When the names include a static (derived) atom, they are read as
+    the whole state for statics (derived atoms) too: a true one left out is wrong as well.
+    A bool row says nothing about either."""
+    if isinstance(state, np.ndarray) or not isinstance(state, (str, Iterable)):
+        return ()
+    items = state.split() if isinstance(state, str) else list(state)
+    if not all(isinstance(x, str) for x in items):
+        return ()
+    given = {str(parse_atom(n)) for n in items if not _is_feature_name(task, n) and task.is_static_name(n)}
+    derived = {n for n in given if task.is_derived_name(n)}
+    static = given - derived
+    wrong = []
+    true_static = {str(a) for a in task.static_atoms}
+    for n in sorted(static):
+        if n not in true_static:
+            wrong.append(f"{n}: static atom false in :init")
+    if static:
+        wrong += [f"{n}: static atom true in :init and missing" for n in sorted(true_static - static)]
+    for n in sorted(derived):
+        if not task.derived_holds(n, bits):
+            wrong.append(f"{n}: derived atom false in this state by its rules")
+    if derived:
+        true_derived = {str(a) for a in task.derived_values if task.derived_holds(str(a), bits)}
+        wrong += [f"{n}: derived atom true in this state by its rules and missing" for n in sorted(true_derived - derived)]
+    return tuple(wrong)

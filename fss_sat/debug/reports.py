@@ -74,7 +74,8 @@ class Explanation:
     order; `flipped_state` is the repaired state's true atoms. `flipped_reachable` is the BFS
     verdict on it (None without BFS): False means the constraints are incomplete here, and then
     `nearest_reachable_flips` gives a minimum flip set to a reachable state (Hamming distance
-    over the reachable states).
+    over the reachable states). `wrong_atoms` (`atom: why`) are the static and derived atoms
+    the state gets wrong (`judge_atoms`); any of them makes the state invalid.
     """
 
     task: str
@@ -89,11 +90,14 @@ class Explanation:
     nearest_reachable_flips: tuple[str, ...] | None
     mus: tuple[CoreItem, ...]
     n_constraints: int
+    wrong_atoms: tuple[str, ...] = ()
+    features_valid: bool | None = None  # the verdict on the features alone (None: same as `valid`)
 
     def to_json(self) -> dict:
         return {
             "valid": self.valid,
             "check": self.check,
+            "wrong_atoms": list(self.wrong_atoms),
             "violated": [v.to_json() for v in self.violated],
             "min_flips": list(self.min_flips),
             "mus": [m.to_json() for m in self.mus],

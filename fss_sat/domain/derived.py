@@ -73,6 +73,10 @@ class DerivedTable:
     def defines(self, predicate: str) -> bool:
         return predicate in self.strata
 
+    def values(self) -> dict[Atom, D.DNF]:
+        """Every ground derived atom that has a rule, with its DNF."""
+        return dict(self._dnf)
+
     def value(self, atom: Atom) -> D.DNF:
         """The DNF of a ground derived atom of a compiled stratum (false without a rule)."""
         return self._dnf.get(atom, D.FALSE)

@@ -152,6 +152,7 @@ class Task:
     goal_spec: Goal | Callable[[], Goal] | None = field(default=None, repr=False)  # see `goal`
     static_init: tuple[Atom, ...] = ()  # true static atoms in `:init` source order
     init_span: tuple[int, int] | None = None  # characters of the `(:init ...)` block in problem_text
+    derived_values: Mapping[Atom, tuple[tuple[int, ...], ...]] = field(default_factory=dict, repr=False)  # DNFs
     numeric_init: tuple[str, ...] = ()  # the `(= (f ...) n)` entries of `:init`, kept by `with_init`
     cost_metric: bool = False  # `(:metric minimize (total-cost))`: `GroundAction.cost` is the file's
     timings: Mapping[str, float] = field(default_factory=dict, repr=False)  # seconds per `load_task` stage
@@ -240,6 +241,14 @@ class Task:
         except InputError:
             return False
         return self.is_static_name(name) and any(p.derived and p.name == atom.predicate for p in self.predicates)
+
+    def derived_holds(self, name: str, bits: Sequence[bool] | np.ndarray) -> bool:
+        """Whether the ground derived atom `name` is true in the state `bits`, by its rules
+        (its DNF over features, `fss_sat.domain.derived`). `InputError` if `name` is not one."""
+        if not self.is_derived_name(name):
+            raise InputError(f"'{name}' is not a derived atom of {self.name}")
+        dnf = self.derived_values.get(parse_atom(name), ())
+        return any(all(bool(bits[abs(x) - 1]) == (x > 0) for x in cube) for cube in dnf)
 
     def bits_from_atoms(self, names: Iterable[str]) -> np.ndarray:
         """Bit row with the named features true; unknown atoms raise `InputError`."""

@@ -307,6 +307,7 @@ def assemble(ctx: LoadContext, timings: Mapping[str, float] | None = None) -> Ta
         goal_spec=goal(ctx),
         static_init=tuple(dict.fromkeys(a for a in ctx.init_atoms if not pred_map[a.predicate].fluent)),
         init_span=span(ctx.ptree, "init"),
+        derived_values=ctx.grounder.derived.values() if ctx.grounder.derived is not None else {},
         numeric_init=numeric_init(ctx),
         cost_metric=ctx.pcosts.metric,
         timings=timings if timings is not None else {},

@@ -19,6 +19,8 @@ gets margins near 0: the estimator says it does not know. Every error comes from
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Sequence
 from typing import Any
 
@@ -74,6 +76,11 @@ def _held_margin(item: tuple | None, gripper: tuple | None) -> float:
     return min(10.0 * (_overlap(item, gripper) - 0.5), 1.6 * (2.0 - abs(gap)))
 
 
+WORKING_SIZE = 1024
+"""Images larger than this many pixels on a side are read every k-th pixel (k the smallest
+that brings the longer side to at most this): the estimate depends on relative geometry only."""
+
+
 class ImageEstimator:
     """`ImageEstimator(task, layout=None, tolerance=48)`: probabilities `N x F` from images.
 
@@ -85,17 +92,25 @@ class ImageEstimator:
     def __init__(self, task: Task, layout: SceneLayout | None = None, *, tolerance: float = 48.0) -> None:
         self.task = task
         self.layout = layout if layout is not None else layout_for(task)
-        if not tolerance > 0:
-            raise InputError(f"colour tolerance must be positive, got {tolerance}")
+        if isinstance(tolerance, bool) or not isinstance(tolerance, (int, float)) or not math.isfinite(tolerance) \
+                or not tolerance > 0:
+            raise InputError(f"colour tolerance must be a positive number, got {tolerance!r}")
         self.tolerance = float(tolerance)
         self._roles = {p: r for r, p in self.layout.roles}
         self._atoms = [(self._roles[f.split("(")[0]], f[f.index("(") + 1 : -1].split(",") if "(" in f else []) for f in task.features]
 
     # ------------------------------------------------------------------ pixels
     def _normalised(self, image: Any) -> np.ndarray:
-        arr = np.asarray(image)
+        arr = np.asarray(image.convert("RGB") if hasattr(image, "convert") else image)
+        if arr.ndim == 2:  # grayscale H x W: the same value in every channel
+            arr = np.repeat(arr[:, :, None], 3, axis=2)
         if arr.ndim != 3 or arr.shape[2] != 3:
-            raise InputError(f"an image must be H x W x 3 (RGB), got shape {arr.shape}")
+            raise InputError(f"an image must be H x W x 3 (RGB) or H x W (gray), got shape {arr.shape}")
+        if arr.shape[0] == 0 or arr.shape[1] == 0:
+            raise InputError(f"the image is empty (shape {arr.shape})")
+        step = -(-max(arr.shape[:2]) // WORKING_SIZE)
+        if step > 1:  # read at the working size: the geometry is relative, time and memory are bounded
+            arr = arr[::step, ::step]
         if arr.dtype != np.uint8:  # a float image in [0, 1] would be read as black: say so
             raise InputError(f"an image must be uint8 RGB (0-255), got dtype {arr.dtype}")
         img = arr.astype(np.float64)
@@ -147,7 +162,18 @@ class ImageEstimator:
     # ------------------------------------------------------------------ public
     def estimate_probabilities(self, images: Any) -> np.ndarray:
         """Probabilities `N x F` (feature order) for one image or a sequence of images."""
-        batch = [images] if _is_image(images) else list(images)
+        if images is None or isinstance(images, (str, bytes)):
+            raise InputError(f"images must be an image (H x W x 3 uint8 array or PIL image) or a sequence of them, "
+                             f"got {type(images).__name__}")
+        if isinstance(images, np.ndarray) and images.ndim == 2:
+            images = [images]  # one grayscale image, not a batch of rows
+        if _is_image(images):
+            batch = [images]
+        else:
+            try:
+                batch = list(images)
+            except TypeError:
+                raise InputError(f"images must be an image or a sequence of images, got {type(images).__name__}") from None
         out = np.empty((len(batch), self.task.n_features))
         for r, image in enumerate(batch):
             try:
