@@ -16,7 +16,7 @@ from fss_sat.debug import check, explain, literal_core, violated_rows
 from fss_sat.errors import InputError
 from fss_sat.io import write_states
 
-EXPLAIN_KEYS = {"valid", "check", "violated", "min_flips", "mus"}
+EXPLAIN_KEYS = {"valid", "check", "wrong_atoms", "violated", "min_flips", "mus"}
 CHECK_KEYS = {
     "sound", "complete", "n_models", "n_reachable", "model_count_capped", "spurious_example",
     "dead_atoms", "constant_atoms", "rules", "observed_violations",
@@ -98,7 +98,7 @@ def test_valid_state_has_nothing_to_explain():
     ex = explain(t, t.atoms_from_bits(t.init_bits()))
     assert ex.valid and ex.check == "bfs" and ex.satisfies_constraints
     assert ex.violated == () and ex.min_flips == () and ex.mus == ()
-    assert ex.to_json() == {"valid": True, "check": "bfs", "violated": [], "min_flips": [], "mus": []}
+    assert ex.to_json() == {"valid": True, "check": "bfs", "wrong_atoms": [], "violated": [], "min_flips": [], "mus": []}
 
 
 def test_cyclic_state_is_explained_by_the_cycle_rule_only():

@@ -19,7 +19,7 @@ space = StateSpace.build(task)
 raw = estimator(images)
 assert not space.contains(np.array([raw[f] for f in task.features]))  # thresholding: invalid
 assert space.contains(np.array([state[f] for f in task.features]))
-assert steps and execute(task, state, steps)
+assert out.found and out.plan and execute(task, state, out.plan)
 print("README OK")
 """
 

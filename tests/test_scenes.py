@@ -91,7 +91,7 @@ def test_bad_input_gets_a_clear_error():
         CameraEffects(brightness=2.0)
     est = ImageEstimator(t)
     with pytest.raises(InputError, match="image 2"):
-        est.estimate_probabilities([np.zeros((10, 10, 3), np.uint8), np.zeros((10, 10), np.uint8)])
+        est.estimate_probabilities([np.zeros((10, 10, 3), np.uint8), np.zeros((10, 10, 2), np.uint8)])  # grayscale H x W is read; 2 channels are not
     with pytest.raises(InputError, match="uint8"):
         est.estimate_probabilities(np.zeros((10, 10, 3)))
     assert est.estimate_probabilities([]).shape == (0, t.n_features)
