@@ -30,7 +30,8 @@ from conftest import DATA, ROOT, problem_paths, shipped_problems, task
 from fss_sat import load_task
 from fss_sat.domain import GroundAction, Task
 from fss_sat.domain import ground_schemas as L
-from fss_sat.domain.ground import relaxed_exploration, relaxed_prune
+from fss_sat.domain.ground import relaxed_exploration
+from fss_sat.domain.relaxation import relaxed_prune
 from fss_sat.errors import FssSatError
 
 # ---------------------------------------------------------------- oracle and wiring

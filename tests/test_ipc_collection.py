@@ -143,8 +143,7 @@ def test_fast_downward_mutex_pairs_are_unsatisfiable_under_ours(domain, problem)
     enc = default_encoding(domain, problem)
     pairs = [(a, b) for a, b in fd_oracle.mutex_pairs(fd_oracle.fd_groups(sas(domain, problem)))
              if a in t.index and b in t.index]
-    with Solver(name="m22", bootstrap_with=[list(c) for c in enc.clauses]) as s:
-        missed = [(a, b) for a, b in sorted(pairs) if s.solve(assumptions=[enc.var(a), enc.var(b)])]
+    missed = fd_oracle.missed_pairs(enc, pairs)
     assert not missed, f"{len(missed)} of {len(pairs)} FD mutex pairs are jointly satisfiable, e.g. {missed[:5]}"
 
 

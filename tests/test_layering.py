@@ -21,6 +21,8 @@ RANKS: dict[str, int] = {
     "shipped": 2,
     "domain": 3,
     "problems": 3,
+    "packed": 4,  # packed state rows and action masks
+    "bfs": 4,  # the BFS engines over them
     "statespace": 4,
     "io": 5,
     "constraints": 6,

@@ -433,7 +433,7 @@ def test_a_plan_that_fails_the_check_is_an_error_naming_the_step(monkeypatch):
     from fss_sat.planning import planner as planner_module
 
     t = task("tables", "p01")
-    gp = planner_module.ground_problem(t, tuple(int(i) for i in t.init_bits().nonzero()[0]))
+    gp = planner_module.ground_problem(t, t.init_bits())
     first = next(k for k, a in enumerate(gp.actions) if str(t.actions[a.index]).startswith("put-down"))
     out = planner_module.Planner._checked(t, t.init_bits(), gp, "found", (first,), "", "test-engine", 0.1)
     assert (out.status, out.plan, out.engine) == ("error", None, "test-engine")

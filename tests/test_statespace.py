@@ -132,7 +132,7 @@ ADL_CASES = ["briefcase", "cleaning", "elevator", "marking", "switches", "derive
 def test_plain_vectorised_and_mixed_searches_agree(case, monkeypatch):
     """The plain-Python BFS, the numpy one and a switch between them after the first layers
     give the same states, order and depths (layers are sorted by bytes either way)."""
-    import fss_sat.statespace as ss
+    import fss_sat.bfs as ss
 
     t = task(*case) if isinstance(case, tuple) else _adl_task(case)
     runs = {}

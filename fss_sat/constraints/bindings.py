@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from fss_sat.domain import GroundAction, Task
-from fss_sat.domain.ground import relaxed_actions
+from fss_sat.domain.relaxation import relaxed_actions
 
 if TYPE_CHECKING:  # numpy loads only for the array form of `relaxed_reachable_actions`
     import numpy as np
@@ -37,7 +37,7 @@ class SchemaBindings:
 def relaxed_reachable_actions(task: Task) -> np.ndarray:
     """Bool mask: whether each ground action is applicable in the delete relaxation, where a
     conditional effect fires once its action and its positive condition are reached (the
-    counting fixpoint `fss_sat.domain.ground.relaxed_actions`, linear in the task)."""
+    counting fixpoint `fss_sat.domain.relaxation.relaxed_actions`, linear in the task)."""
     import numpy as np
 
     return np.array(relaxed_actions(task.actions, task.init), dtype=bool)

@@ -5,7 +5,7 @@ From all reachable states the mutexes are sound; from observed ground truth they
 was observed. Features never true in the given states are left to the static rule.
 
 States come as a bool matrix (packed into bit columns) or, from a BFS small enough to run in
-plain Python (`fss_sat.statespace.search`), as ints with bit i for feature i; both give
+plain Python (`fss_sat.bfs.search`), as ints with bit i for feature i; both give
 the same pairs in the same order.
 """
 

@@ -105,7 +105,9 @@ def _cooc(task: Task, states: np.ndarray | None, cfg: ConstraintConfig, reachabl
 
     if states is not None:
         return cooccurrence_constraints(task, states, source="observed states")
-    from fss_sat.statespace import StateSpace, search, unpack_rows
+    from fss_sat.bfs import search
+    from fss_sat.packed import unpack_rows
+    from fss_sat.statespace import StateSpace
 
     cap = min(cfg.cooc_max_states, cfg.cooc_max_cells // max(1, task.n_features))
     if isinstance(reachable, int) and reachable >= cap:

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 from fss_sat.constraints.base import Constraint
 from fss_sat.domain import Task
-from fss_sat.domain.ground import relaxed_atoms
+from fss_sat.domain.relaxation import relaxed_atoms
 
 if TYPE_CHECKING:  # numpy loads only for the mask form of `relaxed_reachable`
     import numpy as np
@@ -23,7 +23,7 @@ if TYPE_CHECKING:  # numpy loads only for the mask form of `relaxed_reachable`
 def relaxed_reachable(task: Task) -> np.ndarray:
     """Bool mask of features reachable in the delete relaxation (a counting fixpoint over add
     effects, a conditional effect's adds once its action's and its own positive conditions are:
-    `fss_sat.domain.ground.relaxed_atoms`)."""
+    `fss_sat.domain.relaxation.relaxed_atoms`)."""
     import numpy as np
 
     reached = np.zeros(task.n_features, dtype=bool)

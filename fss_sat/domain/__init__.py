@@ -9,7 +9,7 @@
 - `lift`, `read_formula`, `normalise`, `dnf`, `derived`: formulas to schemas in normal form (conjunctive
   preconditions, conditional effects, derived predicates compiled away).
 - `instantiate`, `load`, `facts`: grounding and `load_task`; `goal`, `pddl_text`: goals and `with_init`.
-- `model`: the value types (`Task`, `GroundAction`, lifted schemas).
+- `model`: the value types (`GroundAction`, lifted schemas); `task`: `Task`.
 """
 
 from fss_sat.domain.load import load_task
@@ -22,9 +22,9 @@ from fss_sat.domain.model import (
     LiftedEffect,
     LiftedLiteral,
     PredicateSchema,
-    Task,
     is_subtype,
 )
+from fss_sat.domain.task import Task
 
 __all__ = [
     "ROOT_TYPE",

@@ -21,7 +21,6 @@ many rounds and stops when nothing changes. The size of these DNFs can grow expo
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Sequence
 
 from fss_sat.domain import dnf as D

@@ -55,8 +55,6 @@ def build_problem(gp: GroundProblem) -> tuple[Any, list[Any]]:
         for e in spec.effects:
             condition = [cube(e.when)] if e.when != ((), ()) else []
             condition += [Not(cube(u)) for u in e.unless]
-            if any(u == ((), ()) for u in e.unless):
-                continue  # an add of the atom always fires: this delete never does
             if condition:
                 act.add_effect(fluents[e.atom], e.value, condition=And(*condition) if len(condition) > 1 else condition[0])
             else:

@@ -20,11 +20,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from fss_sat.domain.ground import relaxed_actions, relaxed_atoms
+from fss_sat.domain.relaxation import relaxed_actions, relaxed_atoms
 
 if TYPE_CHECKING:  # pragma: no cover
+    import numpy as np
+
     from fss_sat.domain import Task
-    from fss_sat.domain.goal import Goal
 
 Cube = tuple[tuple[int, ...], tuple[int, ...]]  # (features true, features false)
 
@@ -77,15 +78,15 @@ class Settled:
     message: str
 
 
-def ground_problem(task: Task, true_features: tuple[int, ...]) -> GroundProblem | Settled:
-    """The planning problem from the state whose true features are `true_features`."""
+def ground_problem(task: Task, bits: np.ndarray) -> GroundProblem | Settled:
+    """The planning problem from the state `bits` (a bool row over the features)."""
     goal = task.goal
     assert goal is not None and not goal.unsupported  # the caller answers those
     if not goal.static_ok:
         return Settled("unsolvable", "the goal is false in every state (a static or equality literal of it fails)")
-    state = set(true_features)
-    if _holds(goal, state):
+    if goal.satisfied(bits):
         return Settled("found", "the goal already holds in the state")
+    true_features = tuple(int(i) for i in bits.nonzero()[0])
     live = [k for k, ok in enumerate(relaxed_actions(task.actions, true_features)) if ok]
     reached = relaxed_atoms([task.actions[k] for k in live], true_features)
     missing = [i for i in goal.pos if i not in reached]
@@ -97,19 +98,12 @@ def ground_problem(task: Task, true_features: tuple[int, ...]) -> GroundProblem 
     return GroundProblem(
         name=task.name,
         n_features=task.n_features,
-        init=tuple(sorted(state)),
+        init=true_features,
         actions=actions,
         goal=(goal.pos, goal.neg),
         goal_cubes=tuple((c.pos, c.neg) for c in goal.cubes),
         metric=task.cost_metric,
     )
-
-
-def _holds(goal: Goal, state: set[int]) -> bool:
-    def cube(pos, neg) -> bool:
-        return all(i in state for i in pos) and not any(i in state for i in neg)
-
-    return cube(goal.pos, goal.neg) and (not goal.cubes or any(cube(c.pos, c.neg) for c in goal.cubes))
 
 
 def _spec(task: Task, k: int) -> GroundActionSpec:

@@ -103,7 +103,7 @@ class Planner:
             raise InputError(f"{task.problem_path}: the task has no goal")
         if task.goal.unsupported:
             return PlanOutcome("unsupported", None, time.perf_counter() - start, f"{task.problem_path}: {task.goal.unsupported}")
-        gp = ground_problem(task, tuple(int(i) for i in bits.nonzero()[0]))
+        gp = ground_problem(task, bits)
         if isinstance(gp, Settled):
             plan = () if gp.status == "found" else None
             return PlanOutcome(gp.status, plan, time.perf_counter() - start, gp.message, 0 if plan == () else None)
