@@ -61,3 +61,9 @@ def test_image_estimator_arguments_and_images():
     big = np.repeat(np.repeat(img, 12, axis=0), 12, axis=1)
     assert max(big.shape) > 1024
     assert np.allclose(est.estimate_probabilities(big), rgb)
+
+
+def test_bench_plots_into_a_folder_that_cannot_be_made_fails_before_the_benchmark():
+    r = run_cli("bench", "--quick", "--plots", "/proc/fss_sat_plots")  # /proc takes no new folders, even as root
+    assert r.returncode == 2 and r.stderr.startswith("error: /proc/fss_sat_plots: cannot write --plots")
+    assert "Traceback" not in r.stderr and r.stdout == ""  # nothing was benchmarked

@@ -107,8 +107,9 @@ def check_output_path(path: str | None, what: str) -> None:
 
 
 def check_output_dir(path: str | None, what: str) -> None:
-    """Before any work: an output folder is a writable folder, or can be made (its nearest existing
-    ancestor is a writable folder). Raises `InputError` naming the path."""
+    """Before any work: an output folder is a writable folder, made here if it is missing (so a
+    folder that cannot be made, e.g. under /proc, fails now, not after the work). Raises
+    `InputError` naming the path."""
     import os
     from pathlib import Path
 
@@ -122,6 +123,10 @@ def check_output_dir(path: str | None, what: str) -> None:
         raise InputError(f"{path}: cannot write {what}: {base} is not a directory")
     if not os.access(base, os.W_OK | os.X_OK):
         raise InputError(f"{path}: cannot write {what}: permission denied on {base}")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{path}: cannot write {what}: {exc.strerror or exc}") from None
 
 
 # the rich console and progress bars live in cli/progress.py; re-exported for the commands
