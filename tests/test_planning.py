@@ -438,3 +438,57 @@ def test_a_plan_that_fails_the_check_is_an_error_naming_the_step(monkeypatch):
     out = planner_module.Planner._checked(t, t.init_bits(), gp, "found", (first,), "", "test-engine", 0.1)
     assert (out.status, out.plan, out.engine) == ("error", None, "test-engine")
     assert "step 1" in out.message and "precondition" in out.message
+
+
+def test_files_unified_planning_cannot_read_are_planned_from_the_ground_task(planner, tmp_path):
+    """philosophers (IPC 2004, axioms and ADL) and STRIPS written without a space before a
+    variable, `(at-plane?a)`: unified-planning's reader refuses both, fss_sat reads them, and
+    the ground task is what is planned."""
+    from conftest import ROOT as root
+    from fss_sat import load_task
+
+    data = root / "tests" / "data" / "ipc_dev" / "philosophers"
+    phil = load_task(data / "domain.pddl", data / "p01-phil2.pddl")
+    out = planner.plan_state(phil, phil.init_bits())
+    assert out.found, out.message
+    assert execute(phil, phil.init_bits(), out.plan) and out.cost == len(out.plan)
+    (tmp_path / "d.pddl").write_text("""(define (domain fly) (:requirements :strips)
+      (:predicates (plane ?a) (at-plane ?a ?c) (city ?c))
+      (:action fly :parameters (?a ?from ?to)
+        :precondition (and (plane?a) (city?to) (at-plane?a ?from))
+        :effect (and (not (at-plane?a ?from)) (at-plane?a ?to))))""")
+    (tmp_path / "p.pddl").write_text("""(define (problem f) (:domain fly) (:objects p x y z)
+      (:init (plane p) (city x) (city y) (city z) (at-plane p x)) (:goal (at-plane p z)))""")
+    t = load_task(tmp_path / "d.pddl", tmp_path / "p.pddl")
+    out = planner.plan_state(t, t.init_bits())
+    assert (out.status, out.plan) == ("found", ("fly(p,x,z)",))
+
+
+def test_a_goal_that_is_statically_false_is_unsolvable_without_an_engine(planner, tmp_path):
+    t = task("hanoi", "p03")
+    text = t.problem_text
+    (tmp_path / "domain.pddl").write_text(t.domain_text)
+    (tmp_path / "p.pddl").write_text(text[: text.index("(:goal")] + "(:goal (and (smaller d1 d3) (on d1 d2))))\n")
+    from fss_sat import load_task
+
+    dead = load_task(tmp_path / "domain.pddl", tmp_path / "p.pddl")
+    out = planner.plan_state(dead, dead.init_bits())
+    assert (out.status, out.plan, out.engine) == ("unsolvable", None, "")
+    assert "false in every state" in out.message
+
+
+def test_pyperplan_fallback_plans_strips_and_says_what_it_cannot(tmp_path):
+    from fss_sat import load_task
+
+    (tmp_path / "d.pddl").write_text(LIGHTS)
+    (tmp_path / "p.pddl").write_text(LIGHTS_P)
+    lights = load_task(tmp_path / "d.pddl", tmp_path / "p.pddl")  # negative conditions: compiled away
+    (tmp_path / "f.pddl").write_text(FLIP)
+    (tmp_path / "fp.pddl").write_text("(define (problem f) (:domain flip) (:init) (:goal (and (on) (done))))")
+    flip = load_task(tmp_path / "f.pddl", tmp_path / "fp.pddl")  # conditional effects
+    with Planner(engine="pyperplan", cache=0) as p:
+        out = p.plan_state(lights, lights.init_bits())
+        assert out.found and out.engine == "pyperplan" and execute(lights, lights.init_bits(), out.plan)
+        assert validator_says(lights, lights.init_bits(), out.plan)
+        no = p.plan_state(flip, flip.init_bits())
+        assert no.status == "unsupported" and "conditional effects" in no.message and "up-fast-downward" in no.message

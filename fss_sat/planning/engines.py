@@ -1,20 +1,13 @@
-"""The planner process's side: a `GroundProblem` as a unified-planning problem, solved by the
-engine that unified-planning's factory picks for its kind.
+"""The planner process's side: a `GroundProblem` solved by the engine for its kind.
 
-Features become 0-ary boolean fluents `f<i>` and ground actions 0-ary actions `a<k>` (k indexes
-`GroundProblem.actions`), so no name, type or equality of the original PDDL reaches an engine.
-The factory (`OneshotPlanner(problem_kind=...)`) takes the first installed engine of its
-preference list that supports the kind: Fast Downward (up-fast-downward) before pyperplan.
-Where none does:
-- optimal planning with conditional effects (Fast Downward's optimal engine uses LM-cut,
-  which has no conditional effects) runs Fast Downward with A* and h^max (admissible);
-- pyperplan, which has no negative conditions, gets them compiled away by unified-planning's
-  `up_negative_conditions_remover`, and satisficing search drops the cost metric (the plan's
-  cost is still reported, by fss_sat);
-- otherwise the answer is `unsupported`, naming what is missing.
-
-A search that ends without a plan but without a proof (Fast Downward's incomplete searches)
-is rerun with A* and the blind heuristic, which proves unsolvability.
+Fast Downward (up-fast-downward) plans wherever it is installed: it takes every kind a ground
+problem has (negative and disjunctive conditions, conditional effects, costs), and it gets the
+problem as propositional PDDL (`fast_downward`). Without it, pyperplan plans through a
+unified-planning problem (`build_problem`: features as 0-ary boolean fluents `f<i>`, ground
+actions as 0-ary actions `a<k>`), STRIPS only: negative conditions are compiled away by
+unified-planning's `up_negative_conditions_remover`, and satisficing search drops the cost
+metric (the plan's cost is still reported, by fss_sat). Anything else is `unsupported`, naming
+what to install.
 """
 
 from __future__ import annotations
@@ -76,18 +69,20 @@ def solve(gp: GroundProblem, *, optimal: bool, engine: str, timeout: float) -> R
     from unified_planning.engines import PlanGenerationResultStatus as S
     from unified_planning.shortcuts import OneshotPlanner
 
-    problem, actions = build_problem(gp)
-    index = {a.name: k for k, a in enumerate(actions)}
     if engine == "fast-downward" or (engine == "auto" and importlib.util.find_spec("up_fast_downward")):
         if importlib.util.find_spec("up_fast_downward") is None:
             return "unsupported", None, f"the fast-downward engine is not installed: {FD_MISSING}", engine
-        return _fast_downward(problem, index, optimal, gp, timeout)
+        from fss_sat.planning.fast_downward import solve_fd
+
+        return solve_fd(gp, optimal=optimal, timeout=timeout)
     # pyperplan: STRIPS with positive conditions and no costs
-    back = None
-    if problem.kind.has_conditional_effects():
+    if gp.has_conditional_effects:
         return "unsupported", None, f"pyperplan has no conditional effects: {FD_MISSING}", "pyperplan"
     if optimal and gp.metric and len({s.cost for s in gp.actions}) > 1:
         return "unsupported", None, f"pyperplan cannot minimise action costs: {FD_MISSING}", "pyperplan"
+    problem, actions = build_problem(gp)
+    index = {a.name: k for k, a in enumerate(actions)}
+    back = None
     if gp.metric:
         problem.clear_quality_metrics()  # pyperplan plans for length; fss_sat reports the cost
     if problem.kind.has_negative_conditions():
@@ -105,39 +100,6 @@ def solve(gp: GroundProblem, *, optimal: bool, engine: str, timeout: float) -> R
     if result.status in (S.UNSOLVABLE_PROVEN, S.UNSOLVABLE_INCOMPLETELY):  # pyperplan's searches are complete
         return "unsolvable", None, "pyperplan exhausted the reachable states", name
     return _other(result, name)
-
-
-def _fast_downward(problem: Any, index: dict[str, int], optimal: bool, gp: GroundProblem, timeout: float) -> Reply:
-    from unified_planning.engines import PlanGenerationResultStatus as S
-    from unified_planning.shortcuts import OneshotPlanner
-
-    if optimal and gp.has_conditional_effects:
-        name, make = "fast-downward astar(hmax())", lambda: _fd_config("astar(hmax())")
-    elif optimal:
-        name, make = "fast-downward-opt", lambda: OneshotPlanner(name="fast-downward-opt")
-    else:
-        name, make = "fast-downward", lambda: OneshotPlanner(name="fast-downward")
-    with make() as planner:
-        result = planner.solve(problem, timeout=timeout)
-    if result.status in (S.SOLVED_SATISFICING, S.SOLVED_OPTIMALLY):
-        return "found", tuple(index[a.action.name] for a in result.plan.actions), "", name
-    if result.status == S.UNSOLVABLE_PROVEN:
-        return "unsolvable", None, "Fast Downward proved that no plan exists", name
-    if result.status == S.UNSOLVABLE_INCOMPLETELY:
-        with _fd_config("astar(blind())") as planner:
-            proof = planner.solve(problem, timeout=timeout)
-        if proof.status in (S.SOLVED_SATISFICING, S.SOLVED_OPTIMALLY):
-            return "found", tuple(index[a.action.name] for a in proof.plan.actions), "", "fast-downward astar(blind())"
-        if proof.status in (S.UNSOLVABLE_PROVEN, S.UNSOLVABLE_INCOMPLETELY):  # blind A* is complete
-            return "unsolvable", None, "Fast Downward's A* (blind) exhausted the reachable states", name
-        result = proof
-    return _other(result, name)
-
-
-def _fd_config(search: str) -> Any:
-    from up_fast_downward import FastDownwardPDDLPlanner
-
-    return FastDownwardPDDLPlanner(fast_downward_search_config=search, log_level="warning")
 
 
 def _other(result: Any, name: str) -> Reply:

@@ -1,0 +1,131 @@
+"""Fast Downward on a `GroundProblem`: the ground task written as propositional PDDL, solved by
+the Fast Downward driver that up-fast-downward ships (its wheel carries the binaries).
+
+The problem does not go through unified-planning's model: building it checks every new
+action's name against all earlier ones, so a ground task of 23,763 actions (IPC agricola) took
+88 s to build and 50 s to write back as PDDL, where this writer takes well under a second. The
+PDDL is that of `GroundProblem`: features as 0-ary predicates `f<i>`, actions as 0-ary actions
+`a<k>`, costs as `(increase (total-cost) c)` under `(:metric minimize (total-cost))`.
+
+Configurations: lama-first (satisficing); with `optimal`, A* with LM-cut, or with h^max where
+there are conditional effects (LM-cut has none). A search that ends without a plan but without a
+proof is rerun with A* and the blind heuristic, which proves unsolvability. Exit codes follow
+Fast Downward's documented ones.
+"""
+
+from __future__ import annotations
+
+import importlib.resources
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+
+from fss_sat.planning.ground_problem import Cube, GroundProblem
+
+Reply = tuple[str, tuple[int, ...] | None, str, str]  # status, action indices, message, engine
+TRANSLATE_OPTIONS = ("--invariant-generation-max-candidates", "0")
+"""Fast Downward's invariant synthesis is for lifted tasks: on a propositional one its
+candidates blow up (8-block blocksworld: 10 s, where the search takes 0.01 s) and find nothing
+fss_sat's ground actions need. A candidate cap, not a time limit, keeps plans deterministic."""
+FOUND = (0, 1, 2, 3)
+UNSOLVABLE = (10, 11)
+INCOMPLETE = (12, 13)
+OUT_OF_TIME = (21, 23, 24)
+OUT_OF_MEMORY = (20, 22)
+KILLED_BY_LIMIT = (232, -24, 152)  # a component killed by the driver's CPU limit (SIGXCPU)
+
+
+def _cube(c: Cube) -> str:
+    pos, neg = c
+    parts = [f"(f{i})" for i in pos] + [f"(not (f{i}))" for i in neg]
+    return parts[0] if len(parts) == 1 else f"(and {' '.join(parts)})"
+
+
+def to_pddl(gp: GroundProblem) -> tuple[str, str]:
+    """The domain and problem text of `gp` (deterministic: same problem, same bytes)."""
+    reqs = ":strips :negative-preconditions :disjunctive-preconditions :conditional-effects"
+    reqs += " :action-costs" if gp.metric else ""
+    out = [f"(define (domain fss-ground) (:requirements {reqs})",
+           "(:predicates " + " ".join(f"(f{i})" for i in range(gp.n_features)) + ")"]
+    if gp.metric:
+        out.append("(:functions (total-cost) - number)")
+    for k, a in enumerate(gp.actions):
+        effects = []
+        for e in a.effects:
+            lit = f"(f{e.atom})" if e.value else f"(not (f{e.atom}))"
+            cond = ([_cube(e.when)] if e.when != ((), ()) else []) + [f"(not {_cube(u)})" for u in e.unless]
+            if not cond:
+                effects.append(lit)
+            else:
+                effects.append(f"(when {cond[0] if len(cond) == 1 else '(and ' + ' '.join(cond) + ')'} {lit})")
+        if gp.metric:
+            effects.append(f"(increase (total-cost) {a.cost})")
+        pre = _cube(a.pre) if a.pre != ((), ()) else "(and)"
+        out.append(f"(:action a{k} :parameters () :precondition {pre} :effect (and {' '.join(effects)}))")
+    out.append(")")
+    goal = ([_cube(gp.goal)] if gp.goal != ((), ()) else []) + (
+        [f"(or {' '.join(_cube(c) for c in gp.goal_cubes)})"] if gp.goal_cubes else [])
+    init = " ".join(f"(f{i})" for i in gp.init) + (" (= (total-cost) 0)" if gp.metric else "")
+    problem = (f"(define (problem fss-state) (:domain fss-ground) (:init {init}) "
+               f"(:goal (and {' '.join(goal)}))" + (" (:metric minimize (total-cost))" if gp.metric else "") + ")")
+    return "\n".join(out) + "\n", problem + "\n"
+
+
+def solve_fd(gp: GroundProblem, *, optimal: bool, timeout: float) -> Reply:
+    """Plan for `gp` with Fast Downward within `timeout` seconds (its `--overall-time-limit`)."""
+    if optimal:
+        search = "astar(hmax())" if gp.has_conditional_effects else "astar(lmcut())"
+        config, name = ["--search", search], f"fast-downward {search}"
+    else:
+        config, name = ["--alias", "lama-first"], "fast-downward lama-first"
+    domain, problem = to_pddl(gp)
+    with tempfile.TemporaryDirectory(prefix="fss-fd-") as tmp:
+        for fname, text in (("domain.pddl", domain), ("problem.pddl", problem)):
+            with open(os.path.join(tmp, fname), "w") as f:
+                f.write(text)
+        code, steps, log = _run(tmp, config, timeout)
+        if code in INCOMPLETE:  # no plan, no proof: blind A* is complete
+            name = f"{name}, then astar(blind())"
+            code, steps, log = _run(tmp, ["--search", "astar(blind())"], timeout)
+    if code in FOUND and steps is not None:
+        return "found", steps, "", name
+    if code in UNSOLVABLE or code in INCOMPLETE:
+        return "unsolvable", None, "Fast Downward proved that no plan exists from the state", name
+    if code in OUT_OF_TIME or code is None or code in KILLED_BY_LIMIT:
+        return "timeout", None, f"Fast Downward found no plan within {timeout:g} s", name
+    if code in OUT_OF_MEMORY:
+        return "error", None, "Fast Downward ran out of memory", name
+    if code in (34, 37):
+        return "unsupported", None, f"Fast Downward ({' '.join(config)}) does not support this problem: {log}", name
+    return "error", None, f"Fast Downward exited with code {code}: {log}", name
+
+
+def _run(tmp: str, config: list[str], timeout: float) -> tuple[int | None, tuple[int, ...] | None, str]:
+    """(exit code or None on timeout, the plan's action indices or None, the log's last line)."""
+    driver = importlib.resources.files("up_fast_downward").joinpath("downward/fast-downward.py")
+    plan = os.path.join(tmp, "plan")
+    if os.path.exists(plan):
+        os.remove(plan)
+    alias = config if config[0] == "--alias" else []
+    cmd = [sys.executable, str(driver), "--plan-file", plan, "--overall-time-limit", f"{max(1, math.ceil(timeout))}s",
+           *alias, "domain.pddl", "problem.pddl", "--translate-options", *TRANSLATE_OPTIONS,
+           *([] if alias else ["--search-options", *config])]
+    proc = subprocess.Popen(cmd, cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
+    try:
+        log, _ = proc.communicate(timeout=timeout + 10)  # the driver's own limit first
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        return None, None, ""
+    lines = [line for line in log.splitlines() if line.strip()]
+    last = lines[-1].strip()[:200] if lines else "(no output)"
+    if not os.path.exists(plan):
+        return proc.returncode, None, last
+    with open(plan) as f:
+        steps = tuple(int(m.group(1)) for m in re.finditer(r"^\(a(\d+)\s*\)", f.read(), flags=re.M))
+    return proc.returncode, steps, last
