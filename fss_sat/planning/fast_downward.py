@@ -27,10 +27,6 @@ import tempfile
 from fss_sat.planning.ground_problem import Cube, GroundProblem
 
 Reply = tuple[str, tuple[int, ...] | None, str, str]  # status, action indices, message, engine
-TRANSLATE_OPTIONS = ("--invariant-generation-max-candidates", "0")
-"""Fast Downward's invariant synthesis is for lifted tasks: on a propositional one its
-candidates blow up (8-block blocksworld: 10 s, where the search takes 0.01 s) and find nothing
-fss_sat's ground actions need. A candidate cap, not a time limit, keeps plans deterministic."""
 FOUND = (0, 1, 2, 3)
 UNSOLVABLE = (10, 11)
 INCOMPLETE = (12, 13)
@@ -39,37 +35,52 @@ OUT_OF_MEMORY = (20, 22)
 KILLED_BY_LIMIT = (232, -24, 152)  # a component killed by the driver's CPU limit (SIGXCPU)
 
 
-def _cube(c: Cube) -> str:
-    pos, neg = c
-    parts = [f"(f{i})" for i in pos] + [f"(not (f{i}))" for i in neg]
-    return parts[0] if len(parts) == 1 else f"(and {' '.join(parts)})"
-
-
 def to_pddl(gp: GroundProblem) -> tuple[str, str]:
-    """The domain and problem text of `gp` (deterministic: same problem, same bytes)."""
+    """The domain and problem text of `gp` (deterministic: same problem, same bytes).
+
+    Features keep their own atoms (`(on a b)`, over the task's objects as constants) while the
+    actions are the ground ones, 0-ary `a<k>`: Fast Downward's invariant synthesis then finds
+    the mutex groups it would find on the lifted task (it needs the predicates: with one 0-ary
+    predicate per feature, its candidates blow up, 10 s on 8-block blocksworld, and it finds
+    none, which left its landmarks too weak for childsnack within 120 s).
+    """
+    atom = list(gp.atoms)
+    preds: dict[str, int] = {}
+    objects: dict[str, None] = {}
+    for a in atom:
+        name, *args = a[1:-1].split()
+        preds.setdefault(name, len(args))
+        objects.update(dict.fromkeys(args))
+
+    def cube(c: Cube) -> str:
+        pos, neg = c
+        parts = [atom[i] for i in pos] + [f"(not {atom[i]})" for i in neg]
+        return parts[0] if len(parts) == 1 else f"(and {' '.join(parts)})"
+
     reqs = ":strips :negative-preconditions :disjunctive-preconditions :conditional-effects"
     reqs += " :action-costs" if gp.metric else ""
     out = [f"(define (domain fss-ground) (:requirements {reqs})",
-           "(:predicates " + " ".join(f"(f{i})" for i in range(gp.n_features)) + ")"]
+           "(:constants " + " ".join(objects) + ")" if objects else "",
+           "(:predicates " + " ".join(f"({' '.join([n, *(f'?x{j}' for j in range(k))])})" for n, k in preds.items()) + ")"]
     if gp.metric:
         out.append("(:functions (total-cost) - number)")
     for k, a in enumerate(gp.actions):
         effects = []
         for e in a.effects:
-            lit = f"(f{e.atom})" if e.value else f"(not (f{e.atom}))"
-            cond = ([_cube(e.when)] if e.when != ((), ()) else []) + [f"(not {_cube(u)})" for u in e.unless]
+            lit = atom[e.atom] if e.value else f"(not {atom[e.atom]})"
+            cond = ([cube(e.when)] if e.when != ((), ()) else []) + [f"(not {cube(u)})" for u in e.unless]
             if not cond:
                 effects.append(lit)
             else:
                 effects.append(f"(when {cond[0] if len(cond) == 1 else '(and ' + ' '.join(cond) + ')'} {lit})")
         if gp.metric:
             effects.append(f"(increase (total-cost) {a.cost})")
-        pre = _cube(a.pre) if a.pre != ((), ()) else "(and)"
+        pre = cube(a.pre) if a.pre != ((), ()) else "(and)"
         out.append(f"(:action a{k} :parameters () :precondition {pre} :effect (and {' '.join(effects)}))")
     out.append(")")
-    goal = ([_cube(gp.goal)] if gp.goal != ((), ()) else []) + (
-        [f"(or {' '.join(_cube(c) for c in gp.goal_cubes)})"] if gp.goal_cubes else [])
-    init = " ".join(f"(f{i})" for i in gp.init) + (" (= (total-cost) 0)" if gp.metric else "")
+    goal = ([cube(gp.goal)] if gp.goal != ((), ()) else []) + (
+        [f"(or {' '.join(cube(c) for c in gp.goal_cubes)})"] if gp.goal_cubes else [])
+    init = " ".join(atom[i] for i in gp.init) + (" (= (total-cost) 0)" if gp.metric else "")
     problem = (f"(define (problem fss-state) (:domain fss-ground) (:init {init}) "
                f"(:goal (and {' '.join(goal)}))" + (" (:metric minimize (total-cost))" if gp.metric else "") + ")")
     return "\n".join(out) + "\n", problem + "\n"
@@ -112,7 +123,7 @@ def _run(tmp: str, config: list[str], timeout: float) -> tuple[int | None, tuple
         os.remove(plan)
     alias = config if config[0] == "--alias" else []
     cmd = [sys.executable, str(driver), "--plan-file", plan, "--overall-time-limit", f"{max(1, math.ceil(timeout))}s",
-           *alias, "domain.pddl", "problem.pddl", "--translate-options", *TRANSLATE_OPTIONS,
+           *alias, "domain.pddl", "problem.pddl",
            *([] if alias else ["--search-options", *config])]
     proc = subprocess.Popen(cmd, cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                             start_new_session=True)

@@ -20,6 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from fss_sat.domain.pddl_text import pddl_atom
 from fss_sat.domain.relaxation import relaxed_actions, relaxed_atoms
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -64,6 +65,7 @@ class GroundProblem:
     goal: Cube  # features every goal state has true / false
     goal_cubes: tuple[Cube, ...]  # and at least one of these, when not empty
     metric: bool  # minimise total cost (`(:metric minimize (total-cost))`), else plan length
+    atoms: tuple[str, ...] = ()  # each feature as a PDDL atom, `(on a b)`: what an engine may call it
 
     @property
     def has_conditional_effects(self) -> bool:
@@ -103,6 +105,7 @@ def ground_problem(task: Task, bits: np.ndarray) -> GroundProblem | Settled:
         goal=(goal.pos, goal.neg),
         goal_cubes=tuple((c.pos, c.neg) for c in goal.cubes),
         metric=task.cost_metric,
+        atoms=tuple(pddl_atom(a) for a in task.atoms),
     )
 
 
