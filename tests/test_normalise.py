@@ -76,3 +76,22 @@ def test_a_goal_over_derived_atoms_is_grounded_on_first_use_and_survives_picklin
     assert not callable(task.goal_spec)  # computed once, then kept
     assert task.goal_satisfied({"on(a)": True, "on(b)": True})
     assert not task.goal_satisfied({"on(a)": True, "on(b)": False})
+
+
+def test_a_goal_kept_as_a_conjunction_of_disjunctions_means_its_normal_form():
+    """`Goal.from_factors` (used where the product would pass `dnf.LIMIT`) holds in exactly the
+    states where the multiplied-out DNF (`Goal.from_dnf`) holds, on every state of 6 features."""
+    import itertools
+
+    from fss_sat.domain import dnf as D
+    from fss_sat.domain.goal import Goal
+
+    rng = random.Random(3)
+    for _ in range(200):
+        factors = [tuple(tuple(rng.sample([1, -1], 1)[0] * rng.randint(1, 6) for _ in range(rng.randint(1, 2)))
+                         for _ in range(rng.randint(1, 3))) for _ in range(rng.randint(1, 3))]
+        base = [rng.choice([1, -1]) * rng.randint(1, 6) for _ in range(rng.randint(0, 2))]
+        factored = Goal.from_factors(base, factors)
+        flat = Goal.from_dnf(D.conjoin((tuple(base),), *factors)) if D.cube(base) is not None else Goal((), (), False)
+        for bits in itertools.product([False, True], repeat=6):
+            assert factored.satisfied(bits) == (flat.static_ok and flat.satisfied(bits)), (base, factors, bits)

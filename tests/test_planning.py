@@ -492,3 +492,18 @@ def test_pyperplan_fallback_plans_strips_and_says_what_it_cannot(tmp_path):
         assert validator_says(lights, lights.init_bits(), out.plan)
         no = p.plan_state(flip, flip.init_bits())
         assert no.status == "unsupported" and "conditional effects" in no.message and "up-fast-downward" in no.message
+
+
+@pytest.mark.ipc
+def test_a_goal_whose_normal_form_is_too_large_is_planned_as_a_conjunction(planner):
+    """optical-telegraphs p01: four derived `blocked` atoms of 48 cases each (48^4 in normal
+    form) stay apart in `Goal.more`; Fast Downward gets each as a derived atom and plans."""
+    from conftest import ROOT as root
+    from fss_sat import load_task
+
+    data = root / "tests" / "data" / "ipc_dev" / "optical-telegraphs"
+    t = load_task(data / "domain.pddl", data / "p01-opt2.pddl")
+    assert not t.goal.unsupported and [len(d) for d in t.goal.disjunctions] == [48, 48, 48, 48]
+    out = planner.plan_state(t, t.init_bits())
+    assert out.found, out.message
+    assert execute(t, t.init_bits(), out.plan) and out.cost == 28  # Fast Downward on the original: 28

@@ -39,14 +39,17 @@ class Cube:
 @dataclass(frozen=True, slots=True)
 class Goal:
     """Features that must be true (`pos`) and false (`neg`) in a goal state and, when `cubes` is
-    not empty, at least one of `cubes` too. `static_ok` is False for a goal no state satisfies
-    (a static or equality literal fails, or the formula is contradictory)."""
+    not empty, at least one of `cubes` too, and at least one cube of each disjunction in `more`.
+    `static_ok` is False for a goal no state satisfies (a static or equality literal fails, or
+    the formula is contradictory). `more` is only used where the conjunction of disjunctions
+    would pass `dnf.LIMIT` cubes in normal form (`from_factors`)."""
 
     pos: tuple[int, ...]
     neg: tuple[int, ...]
     static_ok: bool
     unsupported: str = ""  # non-empty: why the goal cannot be checked
     cubes: tuple[Cube, ...] = ()  # the disjunction left after `pos`/`neg`; () for none
+    more: tuple[tuple[Cube, ...], ...] = ()  # further disjunctions, each of which must hold
 
     @classmethod
     def from_dnf(cls, dnf: Sequence[Sequence[int]]) -> Goal:
@@ -61,18 +64,36 @@ class Goal:
         cubes = () if any(not c for c in rest) else tuple(Cube(*_split(c)) for c in rest)
         return cls(shared.pos, shared.neg, True, cubes=cubes)
 
+    @classmethod
+    def from_factors(cls, base: Sequence[int], factors: Sequence[D.DNF]) -> Goal:
+        """The goal `base` (a conjunction of signed literals) and every DNF of `factors`, kept as
+        a conjunction of disjunctions rather than multiplied out."""
+        shared = D.cube(base)
+        canonical = [D.absorb(f) for f in factors]
+        if shared is None or any(not f for f in canonical):
+            return cls((), (), False)
+        disjunctions = tuple(tuple(Cube(*_split(c)) for c in f) for f in canonical)
+        pos, neg = _split(shared)
+        return cls(pos, neg, True, cubes=disjunctions[0] if disjunctions else (), more=disjunctions[1:])
+
+    @property
+    def disjunctions(self) -> tuple[tuple[Cube, ...], ...]:
+        """Every disjunction that must hold beside `pos` and `neg` (`cubes`, then `more`)."""
+        return ((self.cubes,) if self.cubes else ()) + self.more
+
     def dnf(self) -> D.DNF:
         """The goal as a canonical DNF in `fss_sat.domain.dnf`'s form (`FALSE` when unsatisfiable)."""
         if not self.static_ok:
             return D.FALSE
         shared = [i + 1 for i in self.pos] + [-(i + 1) for i in self.neg]
-        rest = [[i + 1 for i in c.pos] + [-(i + 1) for i in c.neg] for c in self.cubes] or [[]]
-        return D.absorb(shared + r for r in rest)
+        factors = [tuple(tuple([i + 1 for i in c.pos] + [-(i + 1) for i in c.neg]) for c in d) for d in self.disjunctions]
+        base = D.cube(shared)
+        return D.FALSE if base is None else D.conjoin((base,), *factors)
 
     def satisfied(self, bits: np.ndarray | Sequence[bool]) -> bool:
         if not (self.static_ok and Cube(self.pos, self.neg).holds(bits)):
             return False
-        return not self.cubes or any(c.holds(bits) for c in self.cubes)
+        return all(any(c.holds(bits) for c in d) for d in self.disjunctions)
 
 
 def _split(lits: Sequence[int]) -> tuple[tuple[int, ...], tuple[int, ...]]:

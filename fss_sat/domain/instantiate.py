@@ -15,6 +15,7 @@ out, and an effect left unconditional joins the simple add/delete lists.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -186,9 +187,16 @@ def make_action(
 
 def goal_from(disjuncts, grounder: Grounder):
     """A normalised goal (`lift.lift_goal`: hidden `exists` variables, literals) grounded into a
-    `Goal` (`Goal.from_dnf`: exact for any DNF within `dnf.LIMIT`; raises `dnf.TooLarge`)."""
+    `Goal` (`Goal.from_dnf`: exact for any DNF within `dnf.LIMIT`; raises `dnf.TooLarge`). A
+    single conjunction whose literals' normal forms would multiply out past the limit stays a
+    conjunction of disjunctions (`Goal.from_factors`)."""
     from fss_sat.domain.goal import Goal
 
+    if len(disjuncts) == 1 and not disjuncts[0][0]:  # one conjunction: its factors may stay apart
+        dnfs = [grounder.literal(lit, {}) for lit in disjuncts[0][1]]
+        multi = [d for d in dnfs if len(d) > 1]
+        if len(multi) > 1 and math.prod(len(d) for d in multi) > D.LIMIT:
+            return Goal.from_factors([x for d in dnfs if len(d) == 1 for x in d[0]], multi + [d for d in dnfs if not d])
     parts: list[D.DNF] = []
     for hidden, lits in disjuncts:
         for combo in itertools.product(*(grounder.objects_of(t) for _, t in hidden)):

@@ -55,8 +55,7 @@ def build_problem(gp: GroundProblem) -> tuple[Any, list[Any]]:
         problem.add_action(act)
         actions.append(act)
     goal = [cube(gp.goal)] if gp.goal != ((), ()) else []
-    if gp.goal_cubes:
-        goal.append(Or(*(cube(c) for c in gp.goal_cubes)))
+    goal += [Or(*(cube(c) for c in d)) for d in gp.goal_any]
     for g in goal:
         problem.add_goal(g)
     if gp.metric:

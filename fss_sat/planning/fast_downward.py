@@ -7,8 +7,9 @@ action's name against all earlier ones, so a ground task of 23,763 actions (IPC 
 PDDL is that of `GroundProblem`: features as 0-ary predicates `f<i>`, actions as 0-ary actions
 `a<k>`, costs as `(increase (total-cost) c)` under `(:metric minimize (total-cost))`.
 
-Configurations: lama-first (satisficing); with `optimal`, A* with LM-cut, or with h^max where
-there are conditional effects (LM-cut has none). A search that ends without a plan but without a
+Configurations: lama-first (satisficing); with `optimal`, A* with LM-cut, with h^max where
+there are conditional effects, and blind where the goal has disjunctions (derived atoms: LM-cut
+supports neither, and h^max may be unsafe with axioms). A search that ends without a plan but without a
 proof is rerun with A* and the blind heuristic, which proves unsolvability. Exit codes follow
 Fast Downward's documented ones.
 """
@@ -58,12 +59,24 @@ def to_pddl(gp: GroundProblem) -> tuple[str, str]:
         return parts[0] if len(parts) == 1 else f"(and {' '.join(parts)})"
 
     reqs = ":strips :negative-preconditions :disjunctive-preconditions :conditional-effects"
+    reqs += " :derived-predicates" if gp.goal_any else ""
     reqs += " :action-costs" if gp.metric else ""
+    goal_names = []  # one 0-ary derived predicate per disjunction of the goal (see below)
+    for k in range(1, len(gp.goal_any) + 1):
+        name = f"fss-goal-{k}"
+        while name in preds:
+            name += "-"
+        goal_names.append(name)
     out = [f"(define (domain fss-ground) (:requirements {reqs})",
            "(:constants " + " ".join(objects) + ")" if objects else "",
-           "(:predicates " + " ".join(f"({' '.join([n, *(f'?x{j}' for j in range(k))])})" for n, k in preds.items()) + ")"]
+           "(:predicates " + " ".join(f"({' '.join([n, *(f'?x{j}' for j in range(k))])})" for n, k in preds.items())
+           + "".join(f" ({n})" for n in goal_names) + ")"]
     if gp.metric:
         out.append("(:functions (total-cost) - number)")
+    # A goal disjunction is a derived atom: in the goal itself, Fast Downward's translator would
+    # multiply the disjunctions out (optical-telegraphs: 48^4 cases).
+    for name, d in zip(goal_names, gp.goal_any):
+        out.append(f"(:derived ({name}) (or {' '.join(cube(c) for c in d)}))")
     for k, a in enumerate(gp.actions):
         effects = []
         for e in a.effects:
@@ -78,8 +91,7 @@ def to_pddl(gp: GroundProblem) -> tuple[str, str]:
         pre = cube(a.pre) if a.pre != ((), ()) else "(and)"
         out.append(f"(:action a{k} :parameters () :precondition {pre} :effect (and {' '.join(effects)}))")
     out.append(")")
-    goal = ([cube(gp.goal)] if gp.goal != ((), ()) else []) + (
-        [f"(or {' '.join(cube(c) for c in gp.goal_cubes)})"] if gp.goal_cubes else [])
+    goal = ([cube(gp.goal)] if gp.goal != ((), ()) else []) + [f"({n})" for n in goal_names]
     init = " ".join(atom[i] for i in gp.init) + (" (= (total-cost) 0)" if gp.metric else "")
     problem = (f"(define (problem fss-state) (:domain fss-ground) (:init {init}) "
                f"(:goal (and {' '.join(goal)}))" + (" (:metric minimize (total-cost))" if gp.metric else "") + ")")
@@ -88,8 +100,8 @@ def to_pddl(gp: GroundProblem) -> tuple[str, str]:
 
 def solve_fd(gp: GroundProblem, *, optimal: bool, timeout: float) -> Reply:
     """Plan for `gp` with Fast Downward within `timeout` seconds (its `--overall-time-limit`)."""
-    if optimal:
-        search = "astar(hmax())" if gp.has_conditional_effects else "astar(lmcut())"
+    if optimal:  # LM-cut has neither conditional effects nor axioms (the goal's disjunctions)
+        search = "astar(blind())" if gp.goal_any else "astar(hmax())" if gp.has_conditional_effects else "astar(lmcut())"
         config, name = ["--search", search], f"fast-downward {search}"
     else:
         config, name = ["--alias", "lama-first"], "fast-downward lama-first"

@@ -63,7 +63,7 @@ class GroundProblem:
     init: tuple[int, ...]  # the true features of the start state
     actions: tuple[GroundActionSpec, ...]
     goal: Cube  # features every goal state has true / false
-    goal_cubes: tuple[Cube, ...]  # and at least one of these, when not empty
+    goal_any: tuple[tuple[Cube, ...], ...]  # and at least one cube of each of these disjunctions
     metric: bool  # minimise total cost (`(:metric minimize (total-cost))`), else plan length
     atoms: tuple[str, ...] = ()  # each feature as a PDDL atom, `(on a b)`: what an engine may call it
 
@@ -94,7 +94,7 @@ def ground_problem(task: Task, bits: np.ndarray) -> GroundProblem | Settled:
     missing = [i for i in goal.pos if i not in reached]
     if missing:
         return Settled("unsolvable", f"goal atom '{task.features[missing[0]]}' is unreachable even ignoring deletes")
-    if goal.cubes and not any(set(c.pos) <= reached for c in goal.cubes):
+    if any(not any(set(c.pos) <= reached for c in d) for d in goal.disjunctions):
         return Settled("unsolvable", "no case of the goal is reachable even ignoring deletes")
     actions = tuple(_spec(task, k) for k in live if not set(task.actions[k].pre_pos) & set(task.actions[k].pre_neg))
     return GroundProblem(
@@ -103,7 +103,7 @@ def ground_problem(task: Task, bits: np.ndarray) -> GroundProblem | Settled:
         init=true_features,
         actions=actions,
         goal=(goal.pos, goal.neg),
-        goal_cubes=tuple((c.pos, c.neg) for c in goal.cubes),
+        goal_any=tuple(tuple((c.pos, c.neg) for c in d) for d in goal.disjunctions),
         metric=task.cost_metric,
         atoms=tuple(pddl_atom(a) for a in task.atoms),
     )
