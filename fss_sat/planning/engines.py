@@ -2,7 +2,7 @@
 
 Fast Downward (up-fast-downward) plans wherever it is installed: it takes every kind a ground
 problem has (negative and disjunctive conditions, conditional effects, costs), and it gets the
-problem as propositional PDDL (`fast_downward`). Without it, pyperplan plans through a
+problem as PDDL (`fast_downward`). Without it, pyperplan plans through a
 unified-planning problem (`build_problem`: features as 0-ary boolean fluents `f<i>`, ground
 actions as 0-ary actions `a<k>`), STRIPS only: negative conditions are compiled away by
 unified-planning's `up_negative_conditions_remover`, and satisficing search drops the cost

@@ -1,17 +1,18 @@
-"""Fast Downward on a `GroundProblem`: the ground task written as propositional PDDL, solved by
-the Fast Downward driver that up-fast-downward ships (its wheel carries the binaries).
+"""Fast Downward on a `GroundProblem`: the ground task written as PDDL, solved by the Fast
+Downward driver that up-fast-downward ships (its wheel carries the binaries).
 
 The problem does not go through unified-planning's model: building it checks every new
 action's name against all earlier ones, so a ground task of 23,763 actions (IPC agricola) took
-88 s to build and 50 s to write back as PDDL, where this writer takes well under a second. The
-PDDL is that of `GroundProblem`: features as 0-ary predicates `f<i>`, actions as 0-ary actions
-`a<k>`, costs as `(increase (total-cost) c)` under `(:metric minimize (total-cost))`.
+88 s to build and 50 s to write back as PDDL, where this writer takes well under a second. In
+the PDDL (`to_pddl`) each feature keeps its own atom over the task's objects, the actions are
+the ground ones as 0-ary actions `a<k>`, each goal disjunction is a 0-ary derived atom, and
+costs are `(increase (total-cost) c)` under `(:metric minimize (total-cost))`.
 
 Configurations: lama-first (satisficing); with `optimal`, A* with LM-cut, with h^max where
 there are conditional effects, and blind where the goal has disjunctions (derived atoms: LM-cut
-supports neither, and h^max may be unsafe with axioms). A search that ends without a plan but without a
-proof is rerun with A* and the blind heuristic, which proves unsolvability. Exit codes follow
-Fast Downward's documented ones.
+supports neither, and h^max may be unsafe with axioms). A search that ends without a plan but
+without a proof is rerun with blind A*, which proves unsolvability. Exit codes follow Fast
+Downward's documented ones.
 """
 
 from __future__ import annotations
