@@ -21,7 +21,6 @@ import importlib.resources
 import math
 import os
 import re
-import signal
 import subprocess
 import sys
 import tempfile
@@ -138,12 +137,13 @@ def _run(tmp: str, config: list[str], timeout: float) -> tuple[int | None, tuple
     cmd = [sys.executable, str(driver), "--plan-file", plan, "--overall-time-limit", f"{max(1, math.ceil(timeout))}s",
            *alias, "domain.pddl", "problem.pddl",
            *([] if alias else ["--search-options", *config])]
-    proc = subprocess.Popen(cmd, cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            start_new_session=True)
+    # The driver and its translator and search stay in the worker's process group, which the
+    # caller kills as a whole at its time limit (a session of their own outlived the worker).
+    proc = subprocess.Popen(cmd, cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         log, _ = proc.communicate(timeout=timeout + 10)  # the driver's own limit first
     except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
+        proc.kill()
         proc.communicate()
         return None, None, ""
     lines = [line for line in log.splitlines() if line.strip()]
