@@ -21,7 +21,10 @@ from __future__ import annotations
 import argparse
 import importlib.resources
 import json
+import math
+import os
 import re
+import signal
 import subprocess
 import sys
 import tempfile
@@ -34,17 +37,27 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 from bench_ipc import DEFAULT_MANIFEST, log, read_manifest, short  # noqa: E402
 
+from fss_sat.planning.fast_downward import KILLED_BY_LIMIT, OUT_OF_TIME  # noqa: E402
+
 
 def fd_original(domain: Path, problem: Path, timeout: float) -> tuple[str, int | None]:
     """Fast Downward (lama-first) on the original files: (outcome, plan cost or None)."""
     driver = importlib.resources.files("up_fast_downward").joinpath("downward/fast-downward.py")
     with tempfile.TemporaryDirectory() as tmp:
         plan = Path(tmp) / "plan"
-        cmd = [sys.executable, str(driver), "--plan-file", str(plan), "--alias", "lama-first",
-               str(domain), str(problem)]
+        cmd = [sys.executable, str(driver), "--plan-file", str(plan), "--overall-time-limit", f"{math.ceil(timeout)}s",
+               "--alias", "lama-first", str(domain), str(problem)]
+        # A session of its own, killed as a whole: killing only the driver leaves its search running.
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp,
+                                start_new_session=True)
         try:
-            r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, cwd=tmp)
+            proc.communicate(timeout=timeout + 10)
         except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+            return "timeout", None
+        r = proc
+        if r.returncode in OUT_OF_TIME + KILLED_BY_LIMIT:
             return "timeout", None
         if r.returncode in (10, 11, 12):
             return "no plan", None

@@ -16,7 +16,7 @@ import pytest
 
 from conftest import ROOT, space, task
 from fss_sat.errors import InputError
-from fss_sat.planning import Planner, PlanOutcome, execute, plan, plan_success
+from fss_sat.planning import Planner, execute, plan, plan_success
 
 INIT_CASES = [
     ("blocksworld", "p04"), ("tables", "p01"), ("gripper", "p02"),
@@ -507,3 +507,70 @@ def test_a_goal_whose_normal_form_is_too_large_is_planned_as_a_conjunction(plann
     out = planner.plan_state(t, t.init_bits())
     assert out.found, out.message
     assert execute(t, t.init_bits(), out.plan) and out.cost == 28  # Fast Downward on the original: 28
+
+
+PIGEONS = """(define (domain pigeons)
+  (:requirements :strips :typing :negative-preconditions)
+  (:types pigeon hole)
+  (:predicates (free ?h - hole) (placed ?p - pigeon))
+  (:action put :parameters (?p - pigeon ?h - hole)
+    :precondition (and (free ?h) (not (placed ?p)))
+    :effect (and (placed ?p) (not (free ?h)))))
+"""
+
+
+def _pigeon_task(tmp_path, n: int):
+    """n+1 pigeons, n holes: unsolvable, yet relaxed-solvable, and the search space is every
+    partial placement (too many to exhaust in a test's time)."""
+    from fss_sat import load_task
+
+    pigeons = " ".join(f"p{i}" for i in range(n + 1))
+    holes = " ".join(f"h{i}" for i in range(n))
+    goal = " ".join(f"(placed p{i})" for i in range(n + 1))
+    init = " ".join(f"(free h{i})" for i in range(n))
+    (tmp_path / "domain.pddl").write_text(PIGEONS)
+    (tmp_path / "p.pddl").write_text(f"(define (problem ph) (:domain pigeons) (:objects {pigeons} - pigeon {holes} - hole)"
+                                     f" (:init {init}) (:goal (and {goal})))\n")
+    return load_task(tmp_path / "domain.pddl", tmp_path / "p.pddl")
+
+
+def _group_members(pgid: int) -> list[int]:
+    """Live processes in process group (or session) `pgid`, read from /proc."""
+    from pathlib import Path
+
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if fields[0] != "Z" and (int(fields[2]) == pgid or int(fields[3]) == pgid):
+            found.append(int(stat.parent.name))
+    return found
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_no_engine_process_outlives_a_timeout(tmp_path):
+    """Both timeout paths leave no search running: the engine's own limit, and the caller
+    killing a worker whose engine is mid-search (which once left Fast Downward running)."""
+    import time
+
+    from fss_sat.planning.ground_problem import ground_problem
+
+    t = _pigeon_task(tmp_path, 12)
+    with Planner(timeout=2.0, cache=0) as p:
+        out = p.plan_state(t, t.init_bits())
+        assert out.status == "timeout" and out.message
+        worker = p._worker
+        assert worker is not None and _group_members(worker.proc.pid) == [worker.proc.pid]  # the search ended
+        worker.out.send((ground_problem(t, t.init_bits()), False, "auto", 600.0))
+        deadline = time.monotonic() + 30
+        while len(_group_members(worker.proc.pid)) < 3 and time.monotonic() < deadline:
+            time.sleep(0.05)  # the worker, the driver and its search
+        assert len(_group_members(worker.proc.pid)) >= 3
+        pgid = worker.proc.pid
+        p._discard()  # what a caller-side timeout or Ctrl-C does
+        deadline = time.monotonic() + 5
+        while _group_members(pgid) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert _group_members(pgid) == []
