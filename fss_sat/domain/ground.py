@@ -153,64 +153,34 @@ def relaxed_exploration(
 def _fixpoint(world: _World, rules: Sequence[_Rule]) -> None:
     """Round 0 joins every rule over the initial atoms; later rounds only the new atoms."""
     pending: dict[int, dict[Row, None]] = {}
-    for r in rules:
-        _evaluate(world, r, None, {}, pending)
+    plans: dict[tuple[int, int | None], tuple[tuple[int, ...], Plan]] = {}
+    for k, r in enumerate(rules):
+        _evaluate(world, r, None, {}, pending, plans, k)
     while pending:
         delta = {rel: _Relation(list(rows)) for rel, rows in pending.items()}
         for rel, d in delta.items():
             world.rels[rel].extend(d.rows)
         pending = {}
-        for r in rules:
+        for k, r in enumerate(rules):
             for i, lit in enumerate(r.body):
                 if lit.rel in delta:
-                    _evaluate(world, r, i, delta, pending)
+                    _evaluate(world, r, i, delta, pending, plans, k)
 
 
-def _evaluate(world: _World, rule: _Rule, seed: int | None, delta: Mapping[int, _Relation], pending) -> None:
-    """Emit the heads of every binding of `rule` with a new atom at body literal `seed` and
-    old atoms at the literals before it; of every binding when `seed` is None."""
+Plan = tuple[tuple[int, int], ...]  # join order after the seed: (0, body literal) or (1, free variable)
+
+
+def _plan(world: _World, rule: _Rule, seed: int | None) -> Plan:
+    """Greedy join order: the fewest expected rows per binding next (a hash lookup on the
+    variables bound so far), free variables by the size of their domain."""
     body = rule.body
-    if any(not world.rels[lit.rel].rows for lit in body):
-        return
     bound: set[int] = set(range(rule.n_vars, len(rule.init)))
-    filters = list(rule.filters)
+    if seed is not None:
+        bound.update(body[seed].slots)
     todo = [i for i in range(len(body)) if i != seed]
     free = [v for v in range(rule.n_vars) if not any(v in lit.slots for lit in body)]
-    steps: list[tuple] = []
-
-    def ready() -> tuple[Callable[[Binding], bool], ...]:
-        now = [f for f in filters if f.slots <= bound]
-        for f in now:
-            filters.remove(f)
-        return tuple(f.test for f in now)
-
-    def lit_step(i: int, source: _Relation, exclude: set[Row] | None) -> tuple:
-        lit = body[i]
-        key_pos = tuple(p for p, s in enumerate(lit.slots) if s in bound)
-        binds: list[tuple[int, int]] = []
-        same: list[tuple[int, int]] = []
-        first: dict[int, int] = {}
-        for p, s in enumerate(lit.slots):
-            if s in bound:
-                continue
-            if s in first:
-                same.append((p, first[s]))
-            else:
-                first[s] = p
-                binds.append((p, s))
-        bound.update(first)
-        source = source.view(lit.checks)
-        if key_pos:
-            rows, key = source.index(key_pos), itemgetter(*(lit.slots[p] for p in key_pos))
-        else:
-            rows, key = source.rows, None
-        return ("L", rows, key, tuple(binds), tuple(same), exclude, ready())
-
-    if seed is not None:
-        steps.append(lit_step(seed, delta[body[seed].rel], None))
-    else:
-        steps.append(("F", ready()))
-    while todo or free:  # greedy join order: the fewest expected rows per binding next
+    order: list[tuple[int, int]] = []
+    while todo or free:
         best: tuple[float, int, int] | None = None
         for i in todo:
             lit = body[i]
@@ -230,21 +200,100 @@ def _evaluate(world: _World, rule: _Rule, seed: int | None, delta: Mapping[int, 
                 best = (cost, 1, v)
         assert best is not None
         _, kind, i = best
+        order.append((kind, i))
         if kind == 0:
             todo.remove(i)
-            old = delta.get(body[i].rel) if seed is not None and i < seed else None
-            steps.append(lit_step(i, world.rels[body[i].rel], old.members if old is not None else None))
+            bound.update(body[i].slots)
         else:
             free.remove(i)
             bound.add(i)
+    return tuple(order)
+
+
+def _steps(world: _World, rule: _Rule, seed: int | None, order: Plan) -> tuple[tuple, ...]:
+    """The join steps for `order` over the world's relations (their rows, indexes and views are
+    kept up to date in place, so the steps stay valid as atoms are added). The seed step is
+    (seed, key positions, rest) for `_evaluate` to point at the round's new atoms; the other
+    literal steps carry their body index last, for the old-atoms-only exclusion."""
+    body = rule.body
+    bound: set[int] = set(range(rule.n_vars, len(rule.init)))
+    filters = list(rule.filters)
+
+    def ready() -> tuple[Callable[[Binding], bool], ...]:
+        now = [f for f in filters if f.slots <= bound]
+        for f in now:
+            filters.remove(f)
+        return tuple(f.test for f in now)
+
+    def lit_step(i: int) -> tuple:
+        lit = body[i]
+        key_pos = tuple(p for p, s in enumerate(lit.slots) if s in bound)
+        binds: list[tuple[int, int]] = []
+        same: list[tuple[int, int]] = []
+        first: dict[int, int] = {}
+        for p, s in enumerate(lit.slots):
+            if s in bound:
+                continue
+            if s in first:
+                same.append((p, first[s]))
+            else:
+                first[s] = p
+                binds.append((p, s))
+        bound.update(first)
+        key = itemgetter(*(lit.slots[p] for p in key_pos)) if key_pos else None
+        return key_pos, key, tuple(binds), tuple(same), ready()
+
+    steps: list[tuple] = []
+    if seed is not None:
+        key_pos, key, binds, same, tests = lit_step(seed)
+        steps.append((seed, key_pos, (key, binds, same, None, tests)))
+    else:
+        steps.append(("F", ready()))
+    for kind, i in order:
+        if kind == 0:
+            key_pos, key, binds, same, tests = lit_step(i)
+            source = world.rels[body[i].rel].view(body[i].checks)
+            rows = source.index(key_pos) if key_pos else source.rows
+            steps.append(("L", rows, key, binds, same, None, tests, i))
+        else:
+            bound.add(i)
             steps.append(("E", i, rule.domains[i], ready()))
     assert not filters, "every filter's slots are bound once the join is planned"
+    return tuple(steps)
 
+
+def _evaluate(world: _World, rule: _Rule, seed: int | None, delta: Mapping[int, _Relation], pending,
+              plans: dict | None = None, rule_id: int = 0) -> None:
+    """Emit the heads of every binding of `rule` with a new atom at body literal `seed` and
+    old atoms at the literals before it; of every binding when `seed` is None.
+
+    The join order is planned from the relations' sizes and reused (in `plans`) until one of
+    the body's relations has doubled since: replanning every round cost more than the joins
+    on deep relaxed tasks (IPC assembly). The order never changes what is emitted.
+    """
+    body = rule.body
+    sizes = tuple(len(world.rels[lit.rel].rows) for lit in body)
+    if not all(sizes):
+        return
+    key = (rule_id, seed)
+    cached = plans.get(key) if plans is not None else None
+    if cached is None or any(n > 2 * m + 64 for n, m in zip(sizes, cached[0])):
+        cached = (sizes, _steps(world, rule, seed, _plan(world, rule, seed)))
+        if plans is not None:
+            plans[key] = cached
+    steps = list(cached[1])
+    if seed is not None:  # the seed literal reads this round's new atoms, the ones before it old atoms only
+        i, positions, rest = steps[0]
+        source = delta[body[seed].rel].view(body[seed].checks)
+        steps[0] = ("L", source.index(positions) if positions else source.rows, *rest)
+        for k, st in enumerate(steps):
+            if st[0] == "L" and len(st) == 8:
+                old = delta.get(body[st[7]].rel) if st[7] < seed else None
+                steps[k] = (*st[:5], old.members if old is not None else None, st[6])
     _join(steps, list(rule.init), _emitter(rule.heads, pending, world.rels))
     for h in rule.heads:
         if h.rel in pending and not pending[h.rel]:
             del pending[h.rel]
-
 
 
 def _emitter(heads: Sequence[_Head], pending: dict[int, dict[Row, None]], rels: Sequence[_Relation]):
@@ -295,7 +344,7 @@ def _join(steps: list[tuple], b: Binding, emit: Callable[[Binding], None]) -> No
                 if not tests or all(t(b) for t in tests):
                     rec(k + 1)
         else:
-            _, rows, key, binds, same, exclude, tests = st
+            _, rows, key, binds, same, exclude, tests = st[:7]
             if key is not None:
                 rows = rows.get(key(b), ())
             for row in rows:
