@@ -12,7 +12,8 @@ row of empty cells after the header is a frame too: all no evidence for probabil
 error for states. Only blank lines at the very end of a file are ignored (and blank lines
 before a CSV header). Line numbers in errors are the file's own, also after quoted
 multi-line cells. Feature names contain commas, so header cells are quoted (`"on(a,b)"`),
-as the csv module does.
+as the csv module does. Every file is read as UTF-8; a leading byte-order mark, as
+spreadsheets save CSV, is skipped.
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ def _open_text(path: str | Path, what: str) -> str:
     if not p.is_file():
         raise InputError(f"{path}: {what} file not found")
     try:
-        text = p.read_text()
+        text = p.read_text(encoding="utf-8-sig")  # spreadsheets save CSV with a byte-order mark
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: cannot read {what} file: {exc}") from None
     if not text.strip():

@@ -29,7 +29,7 @@ def _torch():
     try:
         import torch
     except ImportError:  # pragma: no cover - torch is an optional extra
-        raise InputError('the neural sampler needs torch: pip install -e ".[torch]" (torch==2.13.0)') from None
+        raise InputError("the neural sampler needs torch: pip install 'fss_sat[torch]'") from None
     return torch
 
 
