@@ -51,6 +51,7 @@ class PlanOutcome:
 
     @property
     def found(self) -> bool:
+        """True when `status` is "found" (then `plan` is a checked plan, possibly empty)."""
         return self.status == "found"
 
 
@@ -63,11 +64,17 @@ def _check_timeout(timeout: object) -> float:
 class Planner:
     """Plans on the ground task in a worker process, with a per-call timeout.
 
+    `timeout`: seconds per call (a positive number; `plan_state` may override it).
     `engine`: "auto" (Fast Downward through up-fast-downward where installed, else pyperplan),
     "fast-downward" or "pyperplan". `optimal=True` asks for a plan of least total cost (of
-    least length without action costs). The last `cache` found / unsolvable outcomes are kept
-    by ground problem, so a repeated state is answered at once. Thread-safe; calls run one at
-    a time. Use as a context manager, or call `close()`, to stop the worker.
+    least length without action costs). `cache`: how many outcomes to keep (0: none; see
+    `plan_state`). Bad settings, or unified-planning / every engine missing for "auto", raise
+    `InputError` here, before any worker starts.
+
+    The worker process starts on the first call that needs an engine and is reused by later
+    calls; one that timed out, or died, is killed with its children and a new one starts on
+    the next call. Thread-safe: calls run one at a time. Use as a context manager, or call
+    `close()`, to stop the worker; the planner stays usable after `close()`.
     """
 
     def __init__(self, *, timeout: float = 30.0, engine: str = "auto", optimal: bool = False, cache: int = 256) -> None:
@@ -91,7 +98,21 @@ class Planner:
         """Plan from `state` (a full dict over the features or a bool row) to the task's goal.
 
         `timeout` and `optimal` override the planner's for this call. Bad input (a malformed
-        state, a task without a goal) raises `InputError`; everything else is an outcome.
+        state, a task without a goal) raises `InputError`; everything else is a `PlanOutcome`.
+
+        Answered without the worker: a goal with an unsupported construct (`unsupported`), a
+        goal that no state can satisfy or that the delete relaxation never reaches
+        (`unsolvable`), and a goal that already holds (`found`, the empty plan). Otherwise the
+        engine plans and every plan it returns is run with the task's own actions first: a
+        plan that fails is an `error` naming the step, never `found`.
+
+        Cache: the last `cache` outcomes whose status is `found` or `unsolvable` are kept,
+        keyed by the ground problem (the state's true features, the ground actions that can
+        fire from it, the goal, the costs) and by `optimal`. A repeated key is answered from the
+        cache at once, whatever `timeout` is, and moves to the front; the oldest is dropped
+        past `cache`. `timeout`, `unsupported` and `error` outcomes are never cached, so a
+        retry with a longer `timeout` plans again. A cached outcome is returned as it was
+        first made, `seconds` included.
         """
         start = time.perf_counter()
         limit = self.timeout if timeout is None else _check_timeout(timeout)
@@ -135,6 +156,8 @@ class Planner:
         return PlanOutcome("found", plan, seconds, "", verdict.cost, engine)
 
     def _request(self, gp: GroundProblem, optimal: bool, limit: float) -> tuple[str, Any, str, str]:
+        """One round trip to the worker: `(status, steps, message, engine)`. Starts the worker if
+        there is none (or it died); discards it on a timeout, a crash or an interruption."""
         if self._worker is not None and self._worker.proc.poll() is not None:
             self._discard()  # died between calls (killed from outside): start afresh
         if self._worker is None:
@@ -165,21 +188,26 @@ class Planner:
             raise
 
     def _discard(self) -> None:
+        """Kill the worker and everything it started, without waiting for it to finish."""
         if self._worker is not None:
             self._worker.close(graceful=False)
             self._worker = None
 
     def close(self) -> None:
-        """Stop the worker process (a later call starts a new one)."""
+        """Stop the worker process: ask it to exit, wait up to 2 s, then kill it with everything
+        it started. Idempotent; the cache is kept, and a later `plan_state` starts a new worker
+        when it needs one."""
         with self._lock:
             if self._worker is not None:
                 self._worker.close()
                 self._worker = None
 
     def __enter__(self) -> Planner:
+        """`with Planner(...) as planner:` gives the planner itself; no worker starts yet."""
         return self
 
     def __exit__(self, *exc: object) -> None:
+        """Leaving the block calls `close()`, also on an exception (which is not suppressed)."""
         self.close()
 
 
