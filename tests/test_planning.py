@@ -574,3 +574,29 @@ def test_no_engine_process_outlives_a_timeout(tmp_path):
         while _group_members(pgid) and time.monotonic() < deadline:
             time.sleep(0.05)
         assert _group_members(pgid) == []
+
+
+def test_an_action_with_hundreds_of_conditional_effects_is_planned(tmp_path):
+    """Regression (IPC rubiks-cube): Fast Downward's invariant synthesis on a ground action with
+    thousands of conditional effects ran past the time limit; past
+    MAX_CONDITIONAL_EFFECTS_FOR_INVARIANTS the translator gets no candidates."""
+    from fss_sat import load_task
+    from fss_sat.planning.fast_downward import MAX_CONDITIONAL_EFFECTS_FOR_INVARIANTS
+    from fss_sat.planning.ground_problem import ground_problem
+
+    n = 16
+    cycle = "".join(f"(when ({a} ?x ?y) (and ({b} ?x ?y) (not ({a} ?x ?y))))" for a, b in ("pq", "qr", "rp"))
+    (tmp_path / "domain.pddl").write_text(
+        "(define (domain shift) (:requirements :strips :conditional-effects :universal-preconditions)\n"
+        " (:predicates (p ?x ?y) (q ?x ?y) (r ?x ?y) (ready))\n"
+        f" (:action rot :parameters () :precondition (ready) :effect (forall (?x ?y) (and {cycle}))))\n")
+    init = " ".join(f"({'pqr'[(i + j) % 3]} o{i} o{j})" for i in range(n) for j in range(n))
+    objects = " ".join(f"o{i}" for i in range(n))
+    (tmp_path / "p.pddl").write_text(f"(define (problem s) (:domain shift) (:objects {objects}) (:init (ready) {init})"
+                                     " (:goal (and (r o0 o0) (p o0 o1))))\n")
+    t = load_task(tmp_path / "domain.pddl", tmp_path / "p.pddl")
+    (rot,) = ground_problem(t, t.init_bits()).actions
+    assert sum(1 for e in rot.effects if e.when != ((), ())) > MAX_CONDITIONAL_EFFECTS_FOR_INVARIANTS
+    with Planner(timeout=60, cache=0) as p:
+        out = p.plan_state(t, t.init_bits())
+    assert out.status == "found" and out.plan == ("rot()", "rot()") and execute(t, t.init_bits(), out.plan)

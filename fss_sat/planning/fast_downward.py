@@ -34,6 +34,11 @@ INCOMPLETE = (12, 13)
 OUT_OF_TIME = (21, 23, 24)
 OUT_OF_MEMORY = (20, 22)
 KILLED_BY_LIMIT = (232, -24, 152)  # a component killed by the driver's CPU limit (SIGXCPU)
+# Fast Downward's invariant synthesis checks every candidate against every pair of an action's
+# effects: on a ground action with thousands of conditional effects (IPC rubiks-cube: 2,016
+# each) it ran past 120 s, where the task solves in a second without it. Past this many
+# conditional effects in one action, the translator gets no invariant candidates.
+MAX_CONDITIONAL_EFFECTS_FOR_INVARIANTS = 500
 
 
 def to_pddl(gp: GroundProblem) -> tuple[str, str]:
@@ -106,14 +111,16 @@ def solve_fd(gp: GroundProblem, *, optimal: bool, timeout: float) -> Reply:
     else:
         config, name = ["--alias", "lama-first"], "fast-downward lama-first"
     domain, problem = to_pddl(gp)
+    widest = max((sum(1 for e in a.effects if e.when != ((), ()) or e.unless) for a in gp.actions), default=0)
+    translate = ["--invariant-generation-max-candidates", "0"] if widest > MAX_CONDITIONAL_EFFECTS_FOR_INVARIANTS else []
     with tempfile.TemporaryDirectory(prefix="fss-fd-") as tmp:
         for fname, text in (("domain.pddl", domain), ("problem.pddl", problem)):
             with open(os.path.join(tmp, fname), "w") as f:
                 f.write(text)
-        code, steps, log = _run(tmp, config, timeout)
+        code, steps, log = _run(tmp, config, timeout, translate)
         if code in INCOMPLETE:  # no plan, no proof: blind A* is complete
             name = f"{name}, then astar(blind())"
-            code, steps, log = _run(tmp, ["--search", "astar(blind())"], timeout)
+            code, steps, log = _run(tmp, ["--search", "astar(blind())"], timeout, translate)
     if code in FOUND and steps is not None:
         return "found", steps, "", name
     if code in UNSOLVABLE or code in INCOMPLETE:
@@ -127,8 +134,10 @@ def solve_fd(gp: GroundProblem, *, optimal: bool, timeout: float) -> Reply:
     return "error", None, f"Fast Downward exited with code {code}: {log}", name
 
 
-def _run(tmp: str, config: list[str], timeout: float) -> tuple[int | None, tuple[int, ...] | None, str]:
-    """(exit code or None on timeout, the plan's action indices or None, the log's last line)."""
+def _run(tmp: str, config: list[str], timeout: float,
+         translate: list[str] | None = None) -> tuple[int | None, tuple[int, ...] | None, str]:
+    """(exit code or None on timeout, the plan's action indices or None, the log's last line);
+    `translate`: options for Fast Downward's translator."""
     driver = importlib.resources.files("up_fast_downward").joinpath("downward/fast-downward.py")
     plan = os.path.join(tmp, "plan")
     if os.path.exists(plan):
@@ -136,6 +145,7 @@ def _run(tmp: str, config: list[str], timeout: float) -> tuple[int | None, tuple
     alias = config if config[0] == "--alias" else []
     cmd = [sys.executable, str(driver), "--plan-file", plan, "--overall-time-limit", f"{max(1, math.ceil(timeout))}s",
            *alias, "domain.pddl", "problem.pddl",
+           *(["--translate-options", *translate] if translate else []),
            *([] if alias else ["--search-options", *config])]
     # The driver and its translator and search stay in the worker's process group, which the
     # caller kills as a whole at its time limit (a session of their own outlived the worker).
