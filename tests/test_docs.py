@@ -26,8 +26,13 @@ MAX_NO_RUN = 3  # across README.md and docs/: more means the docs show code nobo
 # a block that uses an optional extra carries its marker, once pyproject.toml registers it
 _REGISTERED = {m.split(":")[0].strip()
                for m in tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]["markers"]}
-_NEEDS = {"planner": ("fss_sat.planning", "plan("), "s3e": ("from s3e", "import s3e"),
-          "vision": ("fss_sat.scenes",), "torch": ("import torch", "NeuralSampler"), "dask": ("dask",)}
+_NEEDS = {"planner": ("fss_sat.planning",), "s3e": ("from s3e", "import s3e"), "vision": ("from PIL", "import PIL"),
+          "torch": ("import torch", "NeuralSampler"), "dask": ("dask",)}
+
+
+def _marks(code: str) -> list:
+    return [getattr(pytest.mark, m) for m, needles in _NEEDS.items()
+            if m in _REGISTERED and any(n in code for n in needles)]
 
 
 def python_blocks(path: Path) -> list[tuple[int, str, str]]:
@@ -48,9 +53,7 @@ ALL = [(_name(p), k, info, code) for p in PAGES for k, info, code in python_bloc
 
 
 def _param(name: str, k: int, code: str):
-    marks = [getattr(pytest.mark, m) for m, needles in _NEEDS.items()
-             if m in _REGISTERED and any(n in code for n in needles)]
-    return pytest.param(name, k, code, id=f"{name}:{k}", marks=marks)
+    return pytest.param(name, k, code, id=f"{name}:{k}", marks=_marks(code))
 
 
 RUNNABLE = [_param(name, k, code) for name, k, info, code in ALL if info == RUN]
@@ -97,12 +100,8 @@ print("S3E PAGE OK")
 """
 
 
-def _s3e_marks():
-    return [getattr(pytest.mark, m) for m in ("planner", "s3e") if m in _REGISTERED]
-
-
 @pytest.mark.skipif(not (ROOT / "docs" / "s3e.md").is_file(), reason="no docs/ in this tree (an unpacked sdist)")
-@pytest.mark.parametrize("page", [pytest.param("docs/s3e.md", marks=_s3e_marks())])
+@pytest.mark.parametrize("page", [pytest.param("docs/s3e.md", marks=_marks("fss_sat.planning from s3e from PIL"))])
 def test_s3e_drop_in_block_does_what_it_says(tmp_path, page):
     blocks = [code for _, info, code in python_blocks(ROOT / page) if info == RUN]
     assert len(blocks) == 1, f"expected one python block in {page}"
