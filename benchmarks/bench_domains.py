@@ -103,7 +103,7 @@ def model_count(enc, cap: int) -> tuple[int, bool]:
     from fss_sat.compiled import compile_encoding, count_models
     from fss_sat.compiled.compile import CompileConfig
     from fss_sat.errors import SolverError
-    from fss_sat.models import count_models as enumerate_count
+    from fss_sat.models import enumerate_count
 
     try:
         circuit = compile_encoding(enc, config=CompileConfig(max_nodes=2_000_000, max_seconds=10.0))

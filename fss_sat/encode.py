@@ -161,12 +161,12 @@ class Encoding:
 
     def satisfies(self, bits) -> bool:
         """Whether a feature assignment extends to a model of the hard clauses (SAT check)."""
-        from pysat.solvers import Solver
+        from fss_sat.solve.sat import satisfiable
 
-        with Solver(name="m22", bootstrap_with=[list(c) for c in self.clauses]) as s:
-            return bool(s.solve(assumptions=self.assumptions(bits)))
+        return satisfiable(self.clauses, self.assumptions(bits))
 
     def assumptions(self, bits) -> list[int]:
+        """The feature literals of a bool row (`v` true, `-v` false, in feature order)."""
         import numpy as np
 
         row = np.asarray(bits, dtype=bool)

@@ -18,7 +18,7 @@ from fss_sat.constraints.invariants import invariant_constraints
 from fss_sat.constraints.static import static_constraints
 from fss_sat.encode import compile_task, encode, simple_cycles
 from fss_sat.errors import InputError
-from fss_sat.models import count_models
+from fss_sat.models import enumerate_count
 from fss_sat.shipped import encodings_root
 
 ENUMERABLE = [
@@ -41,7 +41,7 @@ def test_every_reachable_state_satisfies_the_hard_clauses(domain, problem):
 
 
 def _count(t, constraints, cfg=None):
-    return count_models(encode(t, constraints, cfg), cap=100_000)[0]
+    return enumerate_count(encode(t, constraints, cfg), cap=100_000)[0]
 
 
 @pytest.mark.parametrize(
@@ -55,7 +55,7 @@ def _count(t, constraints, cfg=None):
 def test_all_sound_rules_are_complete(domain, problem, expected):
     t = task(domain, problem)
     assert len(space(domain, problem)) == expected
-    assert count_models(compile_task(t), cap=100_000) == (expected, False)
+    assert enumerate_count(compile_task(t), cap=100_000) == (expected, False)
 
 
 def test_blocksworld4_model_counts_per_rule_set():

@@ -24,7 +24,7 @@ from fss_sat.encode import encode
 from fss_sat.errors import InputError, StateSpaceError
 from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.features import parse_atom
-from fss_sat.models import count_models
+from fss_sat.models import enumerate_count
 
 # ---------------------------------------------------------------- oracles
 
@@ -407,8 +407,8 @@ def test_completeness_gain(capsys):
         t = task(d, p)
         base = (*static_constraints(t), *invariant_constraints(t))
         n = len(space(d, p))
-        without = count_models(encode(t, base), cap=100_000)[0]
-        with_h2 = count_models(encode(t, (*base, *h2_constraints(t))), cap=100_000)[0]
+        without = enumerate_count(encode(t, base), cap=100_000)[0]
+        with_h2 = enumerate_count(encode(t, (*base, *h2_constraints(t))), cap=100_000)[0]
         assert n <= with_h2 <= without
         rows.append((d, p, n, without, with_h2))
     with capsys.disabled():

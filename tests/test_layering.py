@@ -4,6 +4,11 @@
 evaluation / debug → cli`, with `errors` and `features` below everything. Every `import` in
 every module counts, function-level ones included (a lazy import is still a dependency);
 only `if TYPE_CHECKING:` blocks are left out. The walk uses `ast`, so nothing is imported.
+
+A module may have a rank of its own below its room's (`"solve.sat"`: the solver primitives,
+which the constraint stages prove with). It is a unit of its own: it may import only what
+ranks at or below it, its room's other modules rank as the room, and its room's `__init__`
+must import nothing at module level that ranks above it (importing the module runs it).
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ RANKS: dict[str, int] = {
     "constraints": 6,
     "encode": 7,
     "models": 8,
+    "solve.sat": 5,  # the solver primitives (SAT sessions, MUS): errors and pysat only
     "solve": 9,
     "compiled": 9,
     "samplers": 11,
@@ -63,13 +69,16 @@ def _is_type_checking(node: ast.If) -> bool:
     )
 
 
-def _imports(module: str, path: Path) -> list[tuple[str, int]]:
-    """(imported fss_sat module, line) for every import outside `if TYPE_CHECKING:`."""
+def _imports(module: str, path: Path, *, top_level: bool = False) -> list[tuple[str, int]]:
+    """(imported fss_sat module, line) for every import outside `if TYPE_CHECKING:`;
+    `top_level`: only those the module runs when imported (none in a function or class body)."""
     tree = ast.parse(path.read_text(), filename=str(path))
     skip: set[int] = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.If) and _is_type_checking(node):
             skip.update(id(n) for stmt in node.body for n in ast.walk(stmt))
+        elif top_level and isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef, ast.Lambda)):
+            skip.update(id(n) for n in ast.walk(node))
     package = module if path.name == "__init__.py" else module.rpartition(".")[0]
     out = []
     for node in ast.walk(tree):
@@ -99,6 +108,15 @@ def _room(module: str) -> str:
     return parts[1] if len(parts) > 1 else "__init__"
 
 
+def _unit(module: str) -> str:
+    """The key of RANKS that ranks `module`: its own (`solve.sat`, or a package below it), else its room."""
+    parts = module.split(".")[1:]
+    for k in range(len(parts), 1, -1):
+        if ".".join(parts[:k]) in RANKS:
+            return ".".join(parts[:k])
+    return _room(module)
+
+
 def _resolve(name: str) -> str | None:
     """The package module an import names (`fss_sat.domain.Task` → `fss_sat.domain`)."""
     while name and name not in MODULES:
@@ -123,16 +141,39 @@ def test_every_room_has_a_rank():
     assert [r for r in rooms if r not in RANKS] == []
 
 
+def test_every_own_rank_names_a_module_below_its_room():
+    own = [k for k in RANKS if "." in k]
+    assert own, "no module has a rank of its own"
+    for key in own:
+        assert f"fss_sat.{key}" in MODULES, key
+        assert RANKS[key] < RANKS[key.split(".")[0]], key
+
+
 def test_no_import_goes_up_the_layering():
     wrong = []
     for module, edges in _graph().items():
-        src = _room(module)
+        src = _unit(module)
         for target, line in edges:
-            dst = _room(target)
+            dst = _unit(target)
             if src == dst or dst == "__init__" and src == "__main__":
                 continue
             if dst == "__init__" or RANKS[dst] > RANKS[src] or (src, dst) in SIBLINGS or (dst, src) in SIBLINGS:
                 wrong.append(f"{MODULES[module].relative_to(PACKAGE.parent)}:{line}: {module} imports {target}")
+    assert wrong == []
+
+
+def test_a_module_ranked_below_its_room_loads_nothing_above_it():
+    """Importing `fss_sat.solve.sat` runs `fss_sat/solve/__init__.py` first: that must load
+    nothing ranked above `solve.sat` (the room's names load lazily)."""
+    wrong = []
+    for key in (k for k in RANKS if "." in k):
+        parts = key.split(".")
+        for k in range(1, len(parts)):
+            pkg = "fss_sat." + ".".join(parts[:k])
+            for name, line in _imports(pkg, MODULES[pkg], top_level=True):
+                target = _resolve(name)
+                if target and target != pkg and RANKS[_unit(target)] > RANKS[key]:
+                    wrong.append(f"{MODULES[pkg].relative_to(PACKAGE.parent)}:{line}: {pkg} loads {target} above {key}")
     assert wrong == []
 
 
@@ -164,6 +205,8 @@ def test_the_walker_sees_known_edges():
     assert ("fss_sat.domain.load" in {t for t, _ in graph["fss_sat.domain"]})
     assert "fss_sat.domain" in {t for t, _ in graph["fss_sat.statespace"]}
     assert "fss_sat.errors" in {t for t, _ in graph["fss_sat.features"]}
+    assert "fss_sat.solve.sat" in {t for t, _ in graph["fss_sat.constraints.cycles"]}
+    assert _unit("fss_sat.solve.sat") == "solve.sat" and _unit("fss_sat.solve.rc2") == _unit("fss_sat.solve") == "solve"
 
 
 # the parsing stage: the only modules that import Lark (everything after it reads fss_sat.domain.ast)

@@ -27,6 +27,7 @@ from collections.abc import Sequence
 from fss_sat.constraints.base import Constraint, find_cycle
 from fss_sat.constraints.cnf import VarPool, primitive_clauses
 from fss_sat.domain import Task
+from fss_sat.solve.sat import SatSession
 
 
 def candidate_relations(task: Task) -> list[tuple[str, tuple[str, ...]]]:
@@ -44,34 +45,26 @@ def candidate_relations(task: Task) -> list[tuple[str, tuple[str, ...]]]:
 
 
 class _SoundSolver:
-    """A SAT solver over the sound constraints' clauses, built on the first query (so pysat is
-    loaded only when a check needs it) and shared by every relation's proof: each cycle query
-    adds its clauses under fresh selector variables it assumes, so queries do not interfere."""
+    """A SAT session (`fss_sat.solve.sat`) over the sound constraints' clauses, built on the
+    first query (so pysat is loaded only when a check needs it) and shared by every relation's
+    proof: each cycle query adds its clauses under fresh selector variables it assumes, so
+    queries do not interfere."""
 
     def __init__(self, task: Task, sound: Sequence[Constraint]) -> None:
         self.task, self.sound = task, sound
-        self._solver = None
-        self._top = 0
+        self._session: SatSession | None = None
 
     def solve(self, assumptions: list[int], *clauses: list[int]) -> bool:
         """Whether the sound clauses, the `assumptions` and the given `clauses` are satisfiable."""
-        if self._solver is None:
-            from pysat.solvers import Solver
-
+        if self._session is None:
             pool = VarPool(self.task)
-            self._solver = Solver(name="m22", bootstrap_with=[cl for c in self.sound for cl in primitive_clauses(c, pool)])
-            self._top = pool.top
-        selectors = []
-        for cl in clauses:
-            self._top += 1
-            self._solver.add_clause([-self._top, *cl])
-            selectors.append(self._top)
-        return bool(self._solver.solve(assumptions=assumptions + selectors))
+            self._session = SatSession([cl for c in self.sound for cl in primitive_clauses(c, pool)], n_vars=pool.top)
+        return self._session.solve_with(clauses, assumptions)
 
     def close(self) -> None:
-        if self._solver is not None:
-            self._solver.delete()
-            self._solver = None
+        if self._session is not None:
+            self._session.close()
+            self._session = None
 
 
 def prove_acyclic(

@@ -94,22 +94,9 @@ def literal_core(task: Task, model: np.ndarray, reachable: np.ndarray) -> tuple[
 
 def _forced_atoms(enc: Encoding) -> tuple[np.ndarray, np.ndarray]:
     """(dead, constant) bool masks: features the hard clauses force false / true."""
-    from pysat.solvers import Solver
+    from fss_sat.models import forced_features
 
-    F = enc.n_features
-    dead = np.zeros(F, dtype=bool)
-    const = np.zeros(F, dtype=bool)
-    with Solver(name="m22", bootstrap_with=[list(c) for c in enc.clauses]) as s:
-        if not s.solve():
-            raise SolverError(f"{enc.task.name}: the constraints are unsatisfiable")
-        model = enc.feature_model(s.get_model())
-        for i in range(F):
-            v = i + 1
-            if model[i]:
-                const[i] = not s.solve(assumptions=[-v])
-            else:
-                dead[i] = not s.solve(assumptions=[v])
-    return dead, const
+    return forced_features(enc)
 
 
 def check(

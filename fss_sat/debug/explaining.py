@@ -26,54 +26,33 @@ def _flip_names(task: Task, a: np.ndarray, b: np.ndarray) -> tuple[str, ...]:
 
 def min_correction(enc: Encoding, bits: np.ndarray) -> np.ndarray:
     """A satisfying feature row at minimum Hamming distance from `bits` (the rc2 backend,
-    unstratified, weight-1 soft units)."""
+    unstratified, a weight-1 preference per feature for its value in `bits`)."""
     from fss_sat.solve import INFEASIBLE, make_backend
 
-    backend = make_backend("rc2", [list(c) for c in enc.clauses], enc.n_vars, stratified=False)
-    res = backend.solve([([lit], 1) for lit in enc.assumptions(bits)])
+    backend = make_backend("rc2", enc.clauses, enc.n_vars, stratified=False)
+    res = backend.solve(weights=np.where(np.asarray(bits, dtype=bool), 1, -1))
     if res.status == INFEASIBLE:
         raise SolverError(f"{enc.task.name}: the constraints are unsatisfiable; no state satisfies them")
     return res.model[: enc.task.n_features].copy()
 
 
 def minimal_core(enc: Encoding, bits: np.ndarray) -> tuple[CoreItem, ...]:
-    """A smallest MUS (pysat `OptUx`) of constraint clause groups plus the state's literals.
+    """A smallest MUS (`fss_sat.models.smallest_core`, pysat's `OptUx`) of constraint clause
+    groups plus the state's literals.
 
-    Each constraint's clauses are guarded by one selector, so the core names whole
-    constraints; every constraint and every state literal weighs 1, so the core is the
-    shortest conflict between the state and the rules. () when the state satisfies them.
+    Each constraint's clauses count as one item, so the core names whole constraints; every
+    constraint and every state literal weighs 1, so the core is the shortest conflict between
+    the state and the rules. () when the state satisfies them.
     """
-    from pysat.examples.optux import OptUx
-    from pysat.formula import WCNF
+    from fss_sat.models import smallest_core
 
-    if enc.satisfies(bits):
-        return ()
-    task = enc.task
-    by_constraint: dict[int, list[int]] = {}
-    for g in enc.groups:
-        by_constraint.setdefault(g.constraint, []).extend(range(g.start, g.end))
-    order = sorted(by_constraint)
-    sel = {ci: enc.n_vars + 1 + k for k, ci in enumerate(order)}
-    w = WCNF()
-    for ci in order:
-        for j in by_constraint[ci]:
-            w.append([*enc.clauses[j], -sel[ci]])
-    softs: list[tuple[str, int]] = [("c", ci) for ci in order]
-    for ci in order:
-        w.append([sel[ci]], weight=1)
-    for i, lit in enumerate(enc.assumptions(bits)):
-        w.append([lit], weight=1)
-        softs.append(("s", i))
-    with OptUx(w) as ox:
-        mus = ox.compute()
-    picked = sorted(softs[k - 1] for k in mus or ())
+    cons, feats = smallest_core(enc, bits)
     out = []
-    for what, i in picked:
-        if what == "c":
-            c = enc.constraints[i]
-            out.append(CoreItem("constraint", c.rule, c.source, c.atoms))
-        else:
-            out.append(CoreItem("state", atoms=(task.features[i],), value=bool(bits[i])))
+    for i in cons:
+        c = enc.constraints[i]
+        out.append(CoreItem("constraint", c.rule, c.source, c.atoms))
+    for i in feats:
+        out.append(CoreItem("state", atoms=(enc.task.features[i],), value=bool(bits[i])))
     return tuple(out)
 
 

@@ -77,15 +77,6 @@ def units_from_weights(weights: Any) -> list[tuple[list[int], int]]:
     return out
 
 
-def model_array(lits: Sequence[int], n_vars: int) -> np.ndarray:
-    """A solver's model (signed literals) as bool over variables 1..n_vars."""
-    arr = np.asarray(lits, dtype=np.int64)
-    out = np.zeros(n_vars, dtype=bool)
-    pos = arr[(arr > 0) & (arr <= n_vars)]
-    out[pos - 1] = True
-    return out
-
-
 class MaxSatBackend(Protocol):
     """A solver over cached hard clauses; each `solve` takes a new objective."""
 
