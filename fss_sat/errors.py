@@ -15,8 +15,11 @@ class GroundingError(FssSatError):
     """The problem does not fit its domain: undeclared names, type or arity mismatches."""
 
 
-class InputError(FssSatError):
-    """Bad user data: probabilities, state files, atom names, shapes, options."""
+class InputError(FssSatError, ValueError):
+    """Bad user data: probabilities, state files, atom names, shapes, options.
+
+    Also a `ValueError`, as scikit-learn expects of an estimator's bad parameter or input
+    (its checks and `GridSearchCV(error_score=...)` catch `ValueError`)."""
 
 
 class StateSpaceError(FssSatError):

@@ -27,8 +27,10 @@ FAMILIES = (*CONSTANT, "uniform", *NOISY, "other-problem")
 
 def noisy_view(states: np.ndarray, rng: np.random.Generator, sigma: float, margin: float = 2.0) -> np.ndarray:
     """Probabilities whose log-odds are `+-margin` around the true bits plus N(0, sigma) noise."""
+    from scipy.special import expit
+
     z = np.where(np.asarray(states, dtype=bool), margin, -margin) + rng.normal(0.0, sigma, np.shape(states))
-    return 1.0 / (1.0 + np.exp(-z))
+    return expit(z)
 
 
 def family_frames(task: Task, family: str, n: int, *, seed: int = 0, other: Task | None = None) -> np.ndarray:

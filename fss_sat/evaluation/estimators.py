@@ -54,7 +54,9 @@ class NoisePart(Protocol):
 
 
 def _sigmoid(z: np.ndarray) -> np.ndarray:
-    return 1.0 / (1.0 + np.exp(-z))
+    from scipy.special import expit  # scipy loads on first use (fast start: tests/test_startup.py)
+
+    return expit(z)
 
 
 def _logit(p: np.ndarray) -> np.ndarray:

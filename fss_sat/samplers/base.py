@@ -6,6 +6,22 @@
 - `__call__(probs: dict, missing="error") -> dict[str, bool]` is the drop-in form for s3e-style
   estimators (`missing="prior"`: features absent from the dict are p = 0.5).
 
+scikit-learn's estimator protocol: `get_params(deep)` / `set_params` over the keyword-only
+constructor parameters (stored unchanged), `sklearn.base.clone` through `__sklearn_clone__`,
+and `__sklearn_tags__` / `__sklearn_is_fitted__`. The task is the sampler's binding, not a
+hyperparameter: it stays positional, is not in `get_params` (so `type(s)(task,
+**s.get_params())` rebuilds a sampler for another task), and a clone shares it (a `Task` is
+immutable). scikit-learn itself is imported only when it clones or reads tags.
+
+Threads: `predict`, `predict_proba` and `sample` of a fitted sampler may run in many threads at
+once, on the sampler or its shallow copies (`copy.copy` shares the fitted state). They change
+nothing another thread reads unguarded: per-call diagnostics (`result_`, `marginals_exact_`,
+`samples_exact_`) are written under a lock (`_record`) and, where a sampler has them, also come
+back with the call (`predict_with_result`); a delegate runs as a private shallow copy at the
+caller's threshold (`at_threshold`) instead of being retuned in place; solvers that are not
+thread-safe are built per thread (`fss_sat.samplers.maxsat`). The first use of an unfitted
+sampler fits it once, under the sampler's lock.
+
 Inputs are validated here, once, for every sampler: probability arrays (`check_prob_matrix`),
 `n` and `random_state` of `sample`, and constructor parameters at fit / first use
 (`Sampler._validate_params`); each failure is an `InputError`.
@@ -16,8 +32,11 @@ samplers shift every log-odds by `-logit(t)`, a prior bias that is neutral at `t
 
 from __future__ import annotations
 
+import copy
+import inspect
 import math
 import numbers
+import threading
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -108,9 +127,24 @@ _PARAM_RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
 #: the largest `|w|` in nats: `logit(1 - EPS) - logit(t)` with `t` in [EPS, 1 - EPS]
 MAX_NATS = 2 * math.log((1 - EPS) / EPS)
 
+_LOCK_GUARD = threading.Lock()  # creates each sampler's own lock exactly once
+_RECORD_LOCK = threading.Lock()  # per-call diagnostics are written under it (`Sampler._record`)
+#: instance attributes that stay behind in pickles and deep copies (rebuilt on first use)
+_TRANSIENT = frozenset({"_lock"})
+
+
+def at_threshold(sampler: Any, threshold: float) -> Any:
+    """A private shallow copy of `sampler` at `threshold`, for one delegated call.
+
+    The shared delegate is never retuned in place (another thread may be using it), and the
+    diagnostics the call writes (`result_`, ...) land on the copy, so they are this call's."""
+    view = copy.copy(sampler)
+    view.threshold = threshold
+    return view
+
 
 class Sampler:
-    """Base class: validation at the boundary and the dict drop-in form."""
+    """Base class: validation at the boundary, the dict drop-in form, scikit-learn's parameter protocol."""
 
     task: Task
     threshold: float
@@ -121,6 +155,7 @@ class Sampler:
 
     # -- to override ---------------------------------------------------------
     def fit(self, states: np.ndarray | None = None) -> Sampler:
+        self._validate_params()
         self.fitted_ = True
         return self
 
@@ -138,11 +173,28 @@ class Sampler:
     #: the others fit themselves with defaults (e.g. BFS-reachable states) on first use.
     requires_data: bool = False
 
+    def _instance_lock(self) -> threading.RLock:
+        """This sampler's own lock, created on first need (so `__init__` sets only parameters)."""
+        lock = self.__dict__.get("_lock")
+        if lock is None:
+            with _LOCK_GUARD:
+                lock = self.__dict__.setdefault("_lock", threading.RLock())
+        return lock
+
     def _ensure_fitted(self) -> None:
-        if not hasattr(self, "fitted_"):
-            if self.requires_data:
-                raise NotFittedError(f"{type(self).__name__} is not fitted: call fit() first")
-            self.fit()
+        if hasattr(self, "fitted_"):
+            return
+        if self.requires_data:
+            raise NotFittedError(f"{type(self).__name__} is not fitted: call fit() first")
+        with self._instance_lock():  # threads sharing an unfitted sampler fit it once
+            if not hasattr(self, "fitted_"):
+                self.fit()
+
+    def _record(self, **diagnostics: Any) -> None:
+        """Set per-call diagnostics (`result_=...`) together, under a lock."""
+        with _RECORD_LOCK:
+            for name, value in diagnostics.items():
+                setattr(self, name, value)
 
     def _validate_params(self) -> None:
         """Constructor parameters (scikit-learn style: checked at fit and first use, not in `__init__`)."""
@@ -176,8 +228,90 @@ class Sampler:
         """
         return predict_dict(self, probs, missing=missing)
 
-    def get_params(self) -> dict[str, Any]:
-        return {k: v for k, v in vars(self).items() if not k.endswith("_") and not k.startswith("_") and k != "task"}
+    # -- scikit-learn's estimator protocol -------------------------------------
+    @classmethod
+    def _get_param_names(cls) -> list[str]:
+        """The hyperparameters, sorted: every named constructor parameter except `task`."""
+        sig = inspect.signature(cls.__init__)
+        skip = (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
+        return sorted(p.name for p in sig.parameters.values() if p.name not in ("self", "task") and p.kind not in skip)
+
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """The constructor parameters as stored (`task` excluded: see the module docstring);
+        `deep` adds `name__param` entries of parameters that are estimators themselves."""
+        out: dict[str, Any] = {}
+        for name in self._get_param_names():
+            value = getattr(self, name)
+            if deep and hasattr(value, "get_params") and not isinstance(value, type):
+                out.update((f"{name}__{k}", v) for k, v in value.get_params().items())
+            out[name] = value
+        return out
+
+    def set_params(self, **params: Any) -> Sampler:
+        """Set parameters by name (`name__param` reaches into a nested estimator); no validation
+        here, that happens at fit and first use. Returns `self`."""
+        if not params:
+            return self
+        valid = self.get_params(deep=True)
+        nested: dict[str, dict[str, Any]] = {}
+        for key, value in params.items():
+            name, delim, sub = key.partition("__")
+            if name not in valid:
+                raise InputError(
+                    f"{type(self).__name__}: invalid parameter {name!r}; valid parameters are "
+                    f"{', '.join(self._get_param_names())} (the task is fixed: build a new sampler for another task)"
+                )
+            if delim:
+                nested.setdefault(name, {})[sub] = value
+            else:
+                setattr(self, name, value)
+                valid[name] = value
+        for name, sub_params in nested.items():
+            valid[name].set_params(**sub_params)
+        return self
+
+    def __sklearn_clone__(self) -> Sampler:
+        """`sklearn.base.clone`: an unfitted sampler of the same class on the same task, with
+        each parameter cloned as scikit-learn clones it (estimators cloned, the rest deep-copied)."""
+        from sklearn.base import clone
+
+        params = {k: clone(v, safe=False) for k, v in self.get_params(deep=False).items()}
+        new = type(self)(self.task, **params)
+        stored = new.get_params(deep=False)
+        for k, v in params.items():
+            if stored[k] is not v:
+                raise RuntimeError(f"cannot clone {type(self).__name__}: its constructor changes parameter {k!r}")
+        return new
+
+    def __sklearn_is_fitted__(self) -> bool:
+        """For `sklearn.utils.validation.check_is_fitted`."""
+        return hasattr(self, "fitted_")
+
+    def __sklearn_tags__(self) -> Any:
+        """scikit-learn's tags (read by scikit-learn 1.6 and later, which is imported here only):
+        input is one 2-d probability array, no target; only samplers that need training data
+        require `fit` before `predict` (the others fit themselves on first use)."""
+        from sklearn.utils import InputTags, Tags, TargetTags
+
+        return Tags(
+            estimator_type=None, target_tags=TargetTags(required=False), requires_fit=self.requires_data,
+            input_tags=InputTags(two_d_array=True, allow_nan=False, positive_only=True),
+        )
+
+    # -- copies ----------------------------------------------------------------
+    def __copy__(self) -> Sampler:
+        """A shallow copy shares everything, the fitted state and its locks included (that
+        state is safe to share between threads)."""
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        return new
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickles and deep copies leave locks behind; they are rebuilt on first need."""
+        return {k: v for k, v in self.__dict__.items() if k not in _TRANSIENT}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
 
 
 def predict_dict(sampler: Any, probs: Mapping[str, float | None], *, missing: str = "error") -> dict[str, bool]:

@@ -9,6 +9,11 @@ When compilation passes its budget (`CompileConfig.max_nodes` / `max_seconds`) t
 warns and falls back to the sampler `fallback` gives (`fallback_` holds it; `circuit_` is None).
 The fallback is passed in, never imported here: by default (`fallback=True`) it is a
 `MaxSatSampler`, installed by `fss_sat.samplers` (see `fss_sat.samplers.fallback`).
+
+Threads: the compiled passes keep per-thread buffers (`CompiledCircuit`), the fallback runs as
+a private shallow copy at this sampler's threshold, and the diagnostics (`result_`,
+`marginals_exact_`, `samples_exact_`) are written under a lock; `predict_with_result` returns
+`result_` with the states.
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ import numpy as np
 from fss_sat.compiled import Circuit, CompileConfig, CompiledCircuit, compile_circuit
 from fss_sat.errors import InputError, SolverError
 from fss_sat.samplers import fallback as _fallback
-from fss_sat.samplers.base import MaxSatResult, Sampler, log_odds
+from fss_sat.samplers.base import MaxSatResult, Sampler, at_threshold, log_odds
 
 
 class CompiledSampler(Sampler):
@@ -35,7 +40,8 @@ class CompiledSampler(Sampler):
     for the default `MaxSatSampler`, a sampler instance or a zero-argument factory returning
     one, or `False` / `None` to raise `SolverError`), and `backend` / `timeout` for the default
     MaxSAT fallback. An unfitted fallback is fitted with `fit(states)` (with `constraints=` when
-    `fit` was given constraints, as `MaxSatSampler.fit` takes them).
+    `fit` was given constraints, as `MaxSatSampler.fit` takes them); a sampler passed in
+    unfitted is cloned first, so the parameter itself is left as it was.
     """
 
     def __init__(
@@ -84,6 +90,10 @@ class CompiledSampler(Sampler):
                 raise
             warnings.warn(f"{err}; CompiledSampler falls back to {_describe(fb)}", RuntimeWarning, stacklevel=2)
             if not getattr(fb, "fitted_", False):
+                if fb is self.fallback and hasattr(fb, "get_params"):  # fit a clone, not the parameter
+                    from sklearn.base import clone
+
+                    fb = clone(fb)
                 fb = fb.fit(states) if constraints is None else fb.fit(states, constraints=constraints)
             self.circuit_: Circuit | None = None
             self.compiled_: CompiledCircuit | None = None
@@ -106,9 +116,8 @@ class CompiledSampler(Sampler):
         return fb if is_sampler else fb()  # a sampler instance, or a factory of one
 
     def _fallback(self):
-        fb = self.fallback_
-        fb.threshold = self.threshold
-        return fb
+        """The fitted fallback as a private copy at this sampler's threshold (never retuned in place)."""
+        return at_threshold(self.fallback_, self.threshold)
 
     def weights(self, P: np.ndarray) -> np.ndarray:
         """The threshold-shifted log-odds the passes use."""
@@ -116,16 +125,25 @@ class CompiledSampler(Sampler):
 
     def predict(self, P: np.ndarray) -> np.ndarray:
         """Exact MAP valid state per frame (the maximum-likelihood valid state at t = 0.5)."""
+        return self.predict_with_result(P)[0]
+
+    def predict_with_result(self, P: np.ndarray) -> tuple[np.ndarray, MaxSatResult]:
+        """`predict` and this call's `MaxSatResult` (also left in `result_`, which another
+        thread's call may overwrite)."""
         arr = self._check(P)
         if self.fallback_ is not None:
             fb = self._fallback()
-            out = fb.predict(arr)
-            self.result_ = getattr(fb, "result_", None) or _exact_result(arr.shape[0], 0.0)
-            return out
-        t0 = time.perf_counter()
-        out = self.compiled_.map(log_odds(arr, self.threshold))
-        self.result_ = _exact_result(arr.shape[0], (time.perf_counter() - t0) * 1e3 / max(1, arr.shape[0]))
-        return out
+            if hasattr(fb, "predict_with_result"):
+                out, res = fb.predict_with_result(arr)
+            else:
+                out, res = fb.predict(arr), getattr(fb, "result_", None)
+            res = res or _exact_result(arr.shape[0], 0.0)
+        else:
+            t0 = time.perf_counter()
+            out = self.compiled_.map(log_odds(arr, self.threshold))
+            res = _exact_result(arr.shape[0], (time.perf_counter() - t0) * 1e3 / max(1, arr.shape[0]))
+        self._record(result_=res)
+        return out, res
 
     def predict_proba(self, P: np.ndarray) -> np.ndarray:
         """Exact constrained marginals `P(x_i = 1 | psi, valid)`; `marginals_exact_` says so."""
@@ -133,9 +151,9 @@ class CompiledSampler(Sampler):
         if self.fallback_ is not None:
             fb = self._fallback()
             out = fb.predict_proba(arr)
-            self.marginals_exact_ = getattr(fb, "marginals_exact_", False)
+            self._record(marginals_exact_=getattr(fb, "marginals_exact_", False))
             return out
-        self.marginals_exact_ = True
+        self._record(marginals_exact_=True)
         return self.compiled_.marginals(log_odds(arr, self.threshold))
 
     def sample(self, P: np.ndarray, n: int = 1, random_state: Any = None) -> np.ndarray:
@@ -144,9 +162,9 @@ class CompiledSampler(Sampler):
         if self.fallback_ is not None:
             fb = self._fallback()
             out = fb.sample(arr, n, rng)
-            self.samples_exact_ = getattr(fb, "samples_exact_", False)
+            self._record(samples_exact_=getattr(fb, "samples_exact_", False))
             return out
-        self.samples_exact_ = True
+        self._record(samples_exact_=True)
         return self.compiled_.sample(log_odds(arr, self.threshold), n, rng)
 
     def log_partition(self, P: np.ndarray) -> np.ndarray:

@@ -24,11 +24,23 @@ Speed-ups that keep the answer exact:
   objective, rc2 restarts from a cached formula), and a frame solved before gets the same
   answer from memory, timeout flag and gap included (`SOLVED_CACHE` frames, by integer weights).
 A frame whose solve passes `timeout` returns the best valid state found, flagged in `result_`.
+
+Threads: CP-SAT and RC2 backends and the SAT oracle are not thread-safe, so each thread that
+uses a fitted sampler (or a shallow copy of it) gets its own, built on first use from the
+fitted encodings (`_SolverPool`; `fit` builds the fitting thread's). The lazy cycle-ban pool
+(`cycle_bans_`) and the solved-frame cache are shared under a lock, and a thread's solvers
+take up the bans other threads found before each frame: bans are sound clauses (a cycle is
+never valid), so every answer stays the exact optimum and a batch split across threads gets
+the serial answer (frames whose optimum is not unique, or that time out, may differ, as they
+may between two serial call orders). `result_` is written under a lock; `predict_with_result`
+returns it with the states.
 """
 
 from __future__ import annotations
 
+import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -36,11 +48,136 @@ import numpy as np
 from fss_sat.constraints.base import Constraint, ConstraintConfig, find_cycle
 from fss_sat.encode import Encoding, encode
 from fss_sat.errors import InputError, SolverError, StateSpaceError
-from fss_sat.samplers.base import MaxSatResult, Sampler, log_odds, rng_of
+from fss_sat.samplers.base import MaxSatResult, Sampler, at_threshold, log_odds, rng_of
 from fss_sat.samplers.tiers import AUTO_BANS_PER_FRAME, SOLVED_CACHE, cpsat_backend, portfolio_circuit, ranked_backend, ranked_is_strong
 from fss_sat.solve import INFEASIBLE, SatOracle, make_backend
 
 BACKENDS = ("rc2", "cpsat", "compiled")  # "compiled": delegate to CompiledSampler
+
+
+class _Solvers:
+    """One thread's solvers: the MaxSAT backend (None with the "compiled" backend), the SAT
+    oracle, the strong backend a stalling frame switches to (built on first need), and how many
+    bans of the shared pool they hold."""
+
+    __slots__ = ("backend", "feas", "make_strong", "strong", "synced")
+
+    def __init__(self, backend: Any, feas: SatOracle, make_strong: Callable[[], Any] | None) -> None:
+        self.backend = backend
+        self.feas = feas
+        self.make_strong = make_strong  # None: no switch (eager / levels / lazy, or no acyclic relation)
+        self.strong: Any = None
+        self.synced = 0
+
+    def strong_backend(self) -> Any:
+        if self.strong is None:
+            self.strong = self.make_strong()
+        return self.strong
+
+
+class _SolverPool:
+    """What a fitted `MaxSatSampler` solves with, shared by its shallow copies and threads.
+
+    Per thread: a `_Solvers`, built from the fitted encodings on first use. Shared, under
+    `lock`: the cycle-ban pool (`bans`, append-only, `index` by sorted edges), the solved-frame
+    cache (`solved`) and the enumeration sampler for marginals (`exact`, built once)."""
+
+    def __init__(
+        self, task: Any, backend: str, mode: str, encoding: Encoding, base: Encoding, acyclic: list[Constraint]
+    ) -> None:
+        self.task = task
+        self.backend = backend
+        self.mode = mode
+        self.encoding = encoding  # every hard constraint
+        self.base = base  # without the acyclic constraints where the solver handles them apart
+        self.acyclic = acyclic
+        self.bans: list[tuple[str, ...]] = []
+        self.index: dict[tuple[str, ...], int] = {}
+        self.solved: dict[bytes, tuple] = {}  # integer weights -> (state, timed out, gap bound)
+        self.exact: Any = None  # None: not built yet; False: BFS passed max_states
+        self._init_transient()
+
+    def _init_transient(self) -> None:
+        self.lock = threading.Lock()
+        self.exact_lock = threading.Lock()
+        self.local = threading.local()
+
+    def __getstate__(self) -> dict[str, Any]:  # solvers and locks are rebuilt where the copy is used
+        return {k: v for k, v in self.__dict__.items() if k not in ("lock", "exact_lock", "local")}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._init_transient()
+
+    def build(self) -> _Solvers:
+        """Fresh solvers over the fitted encodings (no bans yet: `solvers` adds them)."""
+        base, enc = self.base, self.encoding
+        clauses = [list(c) for c in base.clauses]
+        feas = SatOracle(clauses)
+        strong = None
+        if self.backend == "compiled":
+            backend = None
+        elif self.backend == "rc2":
+            backend = make_backend("rc2", clauses, base.n_vars)
+            if self.mode == "auto" and self.acyclic:
+                def strong() -> Any:
+                    return make_backend("rc2", [list(c) for c in enc.clauses], enc.n_vars)
+        elif self.mode == "levels":
+            backend, _ = ranked_backend(base, self.acyclic, self.task.index)
+        else:
+            backend = cpsat_backend(base)
+            if self.mode == "auto" and self.acyclic:
+                def strong() -> Any:
+                    return self._strong_cpsat()
+        return _Solvers(backend, feas, strong)
+
+    def _strong_cpsat(self) -> Any:
+        """The cpsat backend a stalling frame switches to: levels with forest cuts when every
+        acyclic relation is functional, else the closure encoding."""
+        if ranked_is_strong(self.base, self.acyclic):
+            return ranked_backend(self.base, self.acyclic, self.task.index)[0]
+        return cpsat_backend(self.encoding)
+
+    def solvers(self) -> _Solvers:
+        """This thread's solvers, holding every ban of the pool."""
+        s = getattr(self.local, "solvers", None)
+        if s is None:
+            s = self.local.solvers = self.build()
+        self.sync(s)
+        return s
+
+    def sync(self, s: _Solvers) -> None:
+        if s.synced == len(self.bans):
+            return
+        with self.lock:
+            new = self.bans[s.synced :]
+        for edges in new:
+            clause = [-(self.task.index[e] + 1) for e in edges]
+            if s.backend is not None:
+                s.backend.add_hard(clause)
+            s.feas.add(clause)
+        s.synced += len(new)
+
+    def add_ban(self, s: _Solvers, edges: tuple[str, ...]) -> None:
+        """Ban the cycle `edges` in the pool and in this thread's solvers."""
+        key = tuple(sorted(edges))
+        with self.lock:
+            at = self.index.get(key)
+            if at is not None and at < s.synced:  # pragma: no cover - a banned cycle cannot reappear
+                raise SolverError(f"cycle {edges} reappeared after its ban")
+            if at is None:  # else another thread found it first
+                self.index[key] = len(self.bans)
+                self.bans.append(edges)
+        self.sync(s)
+
+    def cached(self, key: bytes) -> tuple | None:
+        with self.lock:
+            return self.solved.get(key)
+
+    def remember(self, key: bytes, value: tuple) -> None:
+        with self.lock:
+            if len(self.solved) < SOLVED_CACHE:
+                self.solved.setdefault(key, value)
 
 
 class MaxSatSampler(Sampler):
@@ -58,6 +195,9 @@ class MaxSatSampler(Sampler):
     `portfolio` (per frame: the fast path, then a compiled circuit when the task is small enough
     for one, `PORTFOLIO_MAX_FEATURES` and `PORTFOLIO_MAX_NODES`, then the solver; every tier is
     exact, `result_.by_circuit` says which frames the circuit answered).
+
+    Parameters are stored unchanged and checked at `fit`; `backend`, `rules`, `cycles`,
+    `cycle_encoding` and `portfolio` take effect at the next `fit`, the others per call.
     """
 
     def __init__(
@@ -92,30 +232,23 @@ class MaxSatSampler(Sampler):
 
     # ---------------------------------------------------------------- fitting
     def fit(self, states: np.ndarray | None = None, *, constraints: tuple[Constraint, ...] | None = None) -> MaxSatSampler:
-        """Compile the hard constraints and build the solver once. `states`: observed ground truth
-        for the co-occurrence rule (default: the reachable states when enumerable)."""
+        """Compile the hard constraints and build this thread's solvers once. `states`: observed
+        ground truth for the co-occurrence rule (default: the reachable states when enumerable)."""
         from fss_sat.constraints.derive import derive_constraints
 
         self._validate_params()
         if self.backend not in BACKENDS:
             raise InputError(f"unknown MaxSAT backend '{self.backend}': choose from {', '.join(BACKENDS)}")
         mode = self.cycle_mode
-        self._eager: Any = None  # "auto": builds the closure backend a stalling frame switches to
-        self._eager_backend: Any = None
         cfg = ConstraintConfig(cycle_encoding=self.cycle_encoding, cooc_max_states=self.max_states)
         cons = constraints if constraints is not None else derive_constraints(self.task, rules=self.rules, cooc_states=states, config=cfg)
-        self.constraints_ = cons
-        self.encoding_ = encode(self.task, cons, cfg)
-        self._sparse = sum(c.kind == "exactly_one" for c in cons) / 2  # fewer true atoms: a frame lacking evidence
+        encoding = encode(self.task, cons, cfg)
         if mode in ("lazy", "levels", "auto"):
-            self._acyclic = [c for c in cons if c.kind == "acyclic"]
+            acyclic = [c for c in cons if c.kind == "acyclic"]
             base = encode(self.task, [c for c in cons if c.kind != "acyclic"], cfg)
         else:
-            self._acyclic = []
-            base = self.encoding_
-        clauses = [list(c) for c in base.clauses]
-        self._solver_encoding = base
-        self._feas = SatOracle(clauses)
+            acyclic, base = [], encoding
+        delegate = None
         if self.backend == "compiled":  # the one import between the two: the fallback is passed in
             from fss_sat.samplers.compiled import CompiledSampler
 
@@ -125,34 +258,24 @@ class MaxSatSampler(Sampler):
                     timeout=self.timeout, max_states=self.max_states, portfolio=False,  # the circuit failed
                 )
 
-            self._backend = CompiledSampler(
+            delegate = CompiledSampler(
                 self.task, threshold=self.threshold, rules=self.rules, max_states=self.max_states, timeout=self.timeout,
                 fallback=cpsat,
             ).fit(states, constraints=cons)
-        elif self.backend == "rc2":
-            self._backend = make_backend("rc2", clauses, base.n_vars)
-            if mode == "auto" and self._acyclic:
-                self._eager = lambda: make_backend("rc2", [list(c) for c in self.encoding_.clauses], self.encoding_.n_vars)
-        elif mode == "levels":
-            self._backend, _ = ranked_backend(base, self._acyclic, self.task.index)
-        else:
-            self._backend = cpsat_backend(base)
-            if mode == "auto" and self._acyclic:
-                self._eager = lambda: self._strong_backend(base)
-        self._circuit = portfolio_circuit(self.encoding_) if self.portfolio and self.backend != "compiled" else None
-        self.cycle_bans_: list[tuple[str, ...]] = []
-        self._ban_keys: set[tuple[str, ...]] = set()
-        self._solved: dict[bytes, tuple] = {}  # integer weights -> (state, timed out, gap bound)
-        self._exact = None
+        pool = _SolverPool(self.task, self.backend, mode, encoding, base, acyclic)
+        pool.solvers()  # this thread's, now: a backend that cannot be built fails here, not in predict
+        self.constraints_ = cons
+        self.encoding_ = encoding
+        self._sparse = sum(c.kind == "exactly_one" for c in cons) / 2  # fewer true atoms: a frame lacking evidence
+        self._acyclic = acyclic
+        self._solver_encoding = base
+        self._delegate = delegate
+        self._circuit = portfolio_circuit(encoding) if self.portfolio and delegate is None else None
+        self._pool = pool
+        self.cycle_bans_: list[tuple[str, ...]] = pool.bans  # shared by every thread, under the pool's lock
+        self._solved = pool.solved
         self.fitted_ = True
         return self
-
-    def _strong_backend(self, base: Encoding):
-        """The cpsat backend a stalling frame switches to: levels with forest cuts when every
-        acyclic relation is functional, else the closure encoding."""
-        if ranked_is_strong(base, self._acyclic):
-            return ranked_backend(base, self._acyclic, self.task.index)[0]
-        return cpsat_backend(self.encoding_)
 
     @property
     def cycle_mode(self) -> str:
@@ -178,86 +301,80 @@ class MaxSatSampler(Sampler):
                 return tuple(f"{pred}({cyc[i]},{cyc[i + 1]})" for i in range(len(cyc) - 1))
         return None
 
-    def _add_ban(self, edges: tuple[str, ...]) -> None:
-        key = tuple(sorted(edges))
-        if key in self._ban_keys:  # pragma: no cover - a banned cycle cannot reappear
-            raise SolverError(f"cycle {edges} reappeared after its ban")
-        self._ban_keys.add(key)
-        self.cycle_bans_.append(edges)
-        clause = [-(self.task.index[e] + 1) for e in edges]
-        self._backend.add_hard(clause)
-        self._feas.add(clause)
-
-    def _solve_frame(self, weights: np.ndarray) -> tuple[np.ndarray, bool, bool]:
-        """(state, timed_out, fast_path) for one frame of integer weights; the proven gap of
-        the state, in weight units, is left in `self._gap`."""
-        self._gap = 0
-        state, timed_out, fast = self._solve_frame_inner(weights)
+    def _solve_frame(self, s: _Solvers, weights: np.ndarray) -> tuple[np.ndarray, bool, bool, int]:
+        """(state, timed_out, fast_path, gap) for one frame of integer weights with this
+        thread's solvers `s`; `gap` is the proven gap of the state in weight units."""
+        state, timed_out, fast, bound = self._solve_frame_inner(s, weights)
+        gap = 0
         if timed_out:
             cost = int(np.abs(weights)[state != (weights > 0)].sum())
-            self._gap = max(0, cost - self._bound)
-        return state, timed_out, fast
+            gap = max(0, cost - bound)
+        return state, timed_out, fast, gap
 
-    def _solve_frame_inner(self, weights: np.ndarray) -> tuple[np.ndarray, bool, bool]:
-        self._bound = 0  # a proven lower bound on the violated weight (0 always is one)
+    def _solve_frame_inner(self, s: _Solvers, weights: np.ndarray) -> tuple[np.ndarray, bool, bool, int]:
+        """(state, timed_out, fast_path, bound): `bound` is a proven lower bound on the violated
+        weight (0 always is one)."""
+        bound = 0
         greedy = weights > 0
         lits = [int(i + 1) if g else -int(i + 1) for i, g in enumerate(greedy)]
-        if self.fast_path and self._feas.feasible(lits) and self._cycle_in(greedy) is None:
-            return greedy, False, True
+        if self.fast_path and s.feas.feasible(lits) and self._cycle_in(greedy) is None:
+            return greedy, False, True, bound
         if self._circuit is not None:
-            return self._circuit.map(weights[None, :] / self.scale)[0], False, False
-        if not weights.any():  # every valid state is optimal 
-            return self._repair(lits), False, False
+            return self._circuit.map(weights[None, :] / self.scale)[0], False, False, bound
+        if not weights.any():  # every valid state is optimal
+            return self._repair(s, lits), False, False, bound
         deadline = None if self.timeout is None else time.perf_counter() + self.timeout
-        backend, bans = self._backend, 0
-        if self._eager is not None and int(greedy.sum()) < self._sparse:  # lazy bans would stall
-            backend = self._eager_backend = self._eager_backend or self._eager()
+        backend, bans = s.backend, 0
+        if s.make_strong is not None and int(greedy.sum()) < self._sparse:  # lazy bans would stall
+            backend = s.strong_backend()
         while True:
             left = None if deadline is None else max(1e-3, deadline - time.perf_counter())
             res = backend.solve(weights=weights, timeout=left)
             if res.status == INFEASIBLE:
                 raise SolverError("the hard constraints are unsatisfiable")
             if res.bound is not None:  # a bound without lazy bans is a bound with them too
-                self._bound = max(self._bound, int(res.bound))
+                bound = max(bound, int(res.bound))
             timed_out = res.timed_out
             bits = None if res.model is None else res.model[: self.task.n_features]
             if bits is None:  # no solution before the timeout: any valid state near the threshold
-                bits = self._repair(lits)
-                return bits, True, False
+                return self._repair(s, lits), True, False, bound
             cyc = self._cycle_in(bits)
             if cyc is None:
-                return bits, timed_out, False
-            self._add_ban(cyc)
+                return bits, timed_out, False, bound
+            self._pool.add_ban(s, cyc)
             bans += 1
-            if self._eager is not None and bans > AUTO_BANS_PER_FRAME:  # lazy bans stall: the closure
-                backend = self._eager_backend = self._eager_backend or self._eager()
+            if s.make_strong is not None and bans > AUTO_BANS_PER_FRAME:  # lazy bans stall: the closure
+                backend = s.strong_backend()
             if timed_out or (deadline is not None and time.perf_counter() > deadline):
-                return self._repair(lits), True, False
+                return self._repair(s, lits), True, False, bound
 
-    def _repair(self, lits: list[int]) -> np.ndarray:
+    def _repair(self, s: _Solvers, lits: list[int]) -> np.ndarray:
         while True:
-            bits = self._feas.model_near(lits, self.task.n_features)
+            bits = s.feas.model_near(lits, self.task.n_features)
             if bits is None:
                 raise SolverError("the hard constraints are unsatisfiable")
             cyc = self._cycle_in(bits)
             if cyc is None:
                 return bits
-            self._add_ban(cyc)
-
-    def _compiled(self):
-        """The delegate `CompiledSampler` (backend "compiled"), threshold kept in sync."""
-        self._backend.threshold = self.threshold
-        return self._backend
+            self._pool.add_ban(s, cyc)
 
     def predict(self, P: np.ndarray) -> np.ndarray:
+        return self.predict_with_result(P)[0]
+
+    def predict_with_result(self, P: np.ndarray) -> tuple[np.ndarray, MaxSatResult]:
+        """`predict` and this call's `MaxSatResult` (also left in `result_`, which another
+        thread's call may overwrite)."""
         arr = self._check(P)
-        if self.backend == "compiled":
+        out, res = self._predict(arr)
+        self._record(result_=res)
+        return out, res
+
+    def _predict(self, arr: np.ndarray) -> tuple[np.ndarray, MaxSatResult]:
+        if self._delegate is not None:
             t0 = time.perf_counter()
-            out = self._compiled().predict(arr)
+            out, res = at_threshold(self._delegate, self.threshold).predict_with_result(arr)
             ms = np.full(arr.shape[0], (time.perf_counter() - t0) * 1e3 / max(1, arr.shape[0]))
-            res = self._compiled().result_
-            self.result_ = MaxSatResult(res.timed_out, res.fast_path, ms, len(self.cycle_bans_), res.gap_bound)
-            return out
+            return out, MaxSatResult(res.timed_out, res.fast_path, ms, len(self._pool.bans), res.gap_bound)
         W = self.integer_weights(arr)
         N = arr.shape[0]
         out = np.zeros(arr.shape, dtype=bool)
@@ -276,33 +393,39 @@ class MaxSatSampler(Sampler):
                 out[rest] = self._circuit.map(W[rest] / self.scale)
                 by_circuit[rest] = True
             ms[:] = (time.perf_counter() - t0) * 1e3 / max(1, N)
-            self.result_ = MaxSatResult(timed, fast, ms, len(self.cycle_bans_), gap, by_circuit)
-            return out
+            return out, MaxSatResult(timed, fast, ms, len(self._pool.bans), gap, by_circuit)
+        pool = self._pool
+        s = pool.solvers()
         for r in range(N):
             t0 = time.perf_counter()
             key = W[r].tobytes()  # a frame solved before (an estimator seeing nothing repeats itself)
-            if key in self._solved:
-                out[r], timed[r], gap[r] = self._solved[key]
+            hit = pool.cached(key)
+            if hit is not None:
+                out[r], timed[r], gap[r] = hit
             else:
-                out[r], timed[r], fast[r] = self._solve_frame(W[r])
-                gap[r] = self._gap / self.scale if timed[r] else 0.0
-                if not fast[r] and len(self._solved) < SOLVED_CACHE:
-                    self._solved[key] = (out[r].copy(), timed[r], gap[r])
+                pool.sync(s)  # bans other threads found meanwhile
+                out[r], timed[r], fast[r], g = self._solve_frame(s, W[r])
+                gap[r] = g / self.scale if timed[r] else 0.0
+                if not fast[r]:
+                    pool.remember(key, (out[r].copy(), timed[r], gap[r]))
             ms[r] = (time.perf_counter() - t0) * 1e3
-        self.result_ = MaxSatResult(timed, fast, ms, len(self.cycle_bans_), gap, by_circuit)
-        return out
+        return out, MaxSatResult(timed, fast, ms, len(pool.bans), gap, by_circuit)
 
     # ---------------------------------------------------------------- marginals
     def _exact_sampler(self):
-        """An `ExactSampler` over the reachable states, or None when BFS passes `max_states`."""
-        if self._exact is None:
-            from fss_sat.samplers.exact import ExactSampler
+        """An `ExactSampler` over the reachable states (built once, shared), or None when BFS
+        passes `max_states`."""
+        pool = self._pool
+        if pool.exact is None:
+            with pool.exact_lock:
+                if pool.exact is None:
+                    from fss_sat.samplers.exact import ExactSampler
 
-            try:
-                self._exact = ExactSampler(self.task, threshold=self.threshold, max_states=self.max_states).fit()
-            except StateSpaceError:
-                self._exact = False
-        return self._exact or None
+                    try:
+                        pool.exact = ExactSampler(self.task, threshold=self.threshold, max_states=self.max_states).fit()
+                    except StateSpaceError:
+                        pool.exact = False
+        return pool.exact or None
 
     def predict_proba(self, P: np.ndarray) -> np.ndarray:
         """Exact constrained marginals when enumerable, else a perturb-and-MAP estimate.
@@ -310,19 +433,19 @@ class MaxSatSampler(Sampler):
         `marginals_exact_` says which one the last call returned.
         """
         arr = self._check(P)
-        if self.backend == "compiled":
-            out = self._compiled().predict_proba(arr)
-            self.marginals_exact_ = self._backend.marginals_exact_
+        if self._delegate is not None:
+            view = at_threshold(self._delegate, self.threshold)
+            out = view.predict_proba(arr)
+            self._record(marginals_exact_=view.marginals_exact_)
             return out
         if self._circuit is not None:  # exact, in linear passes
-            self.marginals_exact_ = True
+            self._record(marginals_exact_=True)
             return np.clip(self._circuit.marginals(log_odds(arr, self.threshold)), 0.0, 1.0)
         exact = self._exact_sampler()
         if exact is not None:
-            exact.threshold = self.threshold
-            self.marginals_exact_ = True
-            return exact.predict_proba(arr)
-        self.marginals_exact_ = False
+            self._record(marginals_exact_=True)
+            return at_threshold(exact, self.threshold).predict_proba(arr)
+        self._record(marginals_exact_=False)
         samples = self._perturb_and_map(arr, self.marginal_samples, rng_of(self.random_state))
         return samples.mean(axis=1)
 
@@ -331,29 +454,32 @@ class MaxSatSampler(Sampler):
         N, F = arr.shape
         out = np.zeros((N, n, F), dtype=bool)
         base = log_odds(arr, self.threshold)
+        pool = self._pool
+        s = pool.solvers()
         for r in range(N):
             for k in range(n):
                 noise = rng.logistic(size=F)
                 w = np.rint((base[r] + noise) * self.scale).astype(np.int64)
-                out[r, k] = self._solve_frame(w)[0]
+                pool.sync(s)
+                out[r, k] = self._solve_frame(s, w)[0]
         return out
 
     def sample(self, P: np.ndarray, n: int = 1, random_state: Any = None) -> np.ndarray:
         """Valid states: exact posterior draws when enumerable, perturb-and-MAP otherwise. (N, n, F)."""
         arr, n, rng = self._check_sample(P, n, random_state)
-        if self.backend == "compiled":
-            out = self._compiled().sample(arr, n, rng)
-            self.samples_exact_ = self._backend.samples_exact_
+        if self._delegate is not None:
+            view = at_threshold(self._delegate, self.threshold)
+            out = view.sample(arr, n, rng)
+            self._record(samples_exact_=view.samples_exact_)
             return out
         if self._circuit is not None:
-            self.samples_exact_ = True
+            self._record(samples_exact_=True)
             return self._circuit.sample(log_odds(arr, self.threshold), n, rng)
         exact = self._exact_sampler()
         if exact is not None:
-            exact.threshold = self.threshold
-            self.samples_exact_ = True
-            return exact.sample(arr, n, rng)
-        self.samples_exact_ = False
+            self._record(samples_exact_=True)
+            return at_threshold(exact, self.threshold).sample(arr, n, rng)
+        self._record(samples_exact_=False)
         return self._perturb_and_map(arr, n, rng)
 
     def satisfies(self, bits: np.ndarray) -> bool:
@@ -361,7 +487,7 @@ class MaxSatSampler(Sampler):
         self._ensure_fitted()
         row = np.asarray(bits, dtype=bool)
         lits = [int(i + 1) if v else -int(i + 1) for i, v in enumerate(row)]
-        return self._feas.feasible(lits) and self._cycle_in(row) is None
+        return self._pool.solvers().feas.feasible(lits) and self._cycle_in(row) is None
 
     @property
     def hard_encoding(self) -> Encoding:

@@ -94,23 +94,40 @@ class ConstrainedLogLikelihood:
         return (logits * targets).sum(dim=1) - self.log_partition(logits)
 
 
+#: `NeuralSampler`'s default `config` (immutable, so one instance serves every sampler)
+DEFAULT_CONFIG = NeuralConfig()
+
+
 class NeuralSampler(Sampler):
-    """gamma(psi) in [0, 1]^F: a small MLP trained on ground truth. `fit(P_train, Y_train)`."""
+    """gamma(psi) in [0, 1]^F: a small MLP trained on ground truth. `fit(P_train, Y_train)`.
+
+    `config` is stored unchanged (None: the defaults). `**overrides` (`NeuralSampler(task,
+    epochs=50)`) is a shorthand folded into `config` here, so `get_params` reports the merged
+    `config` and a clone rebuilds the same sampler from it; an unknown field name raises
+    `InputError` at once. `config_` is the configuration the fitted net was trained with.
+    """
 
     requires_data = True
 
-    def __init__(self, task: Task, *, threshold: float = 0.5, config: NeuralConfig | None = None, **overrides: Any) -> None:
+    def __init__(
+        self, task: Task, *, threshold: float = 0.5, config: NeuralConfig | None = DEFAULT_CONFIG, **overrides: Any
+    ) -> None:
         super().__init__(task, threshold=threshold)
-        base = config or NeuralConfig()
+        if not overrides:
+            self.config = config
+            return
         try:
-            self.config = replace(base, **overrides)
+            self.config = replace(config or NeuralConfig(), **overrides)
         except TypeError as exc:
             raise InputError(f"NeuralSampler: {exc}") from None
 
     # ------------------------------------------------------------ training
     def fit(self, P_train: np.ndarray | None = None, Y_train: np.ndarray | None = None) -> NeuralSampler:  # type: ignore[override]
         torch = _torch()
-        cfg = self.config
+        self._validate_params()
+        cfg = self.config if self.config is not None else DEFAULT_CONFIG
+        if not isinstance(cfg, NeuralConfig):
+            raise InputError(f"NeuralSampler: config must be a NeuralConfig, got {cfg!r}")
         if P_train is None or Y_train is None:
             raise InputError("NeuralSampler.fit needs P_train (N x F probabilities) and Y_train (N x F states)")
         if cfg.loss not in ("bce", "constrained"):
@@ -156,6 +173,7 @@ class NeuralSampler(Sampler):
         if best_state is not None:
             net.load_state_dict(best_state)
         net.eval()
+        self.config_ = cfg
         self.net_ = net
         self.history_ = history
         self.epochs_run_ = len(history)
@@ -178,11 +196,13 @@ class NeuralSampler(Sampler):
         torch = _torch()
         arr = self._check(P)
         with torch.no_grad():
-            x = torch.as_tensor(logit(arr), dtype=torch.float32, device=self.config.device)
+            x = torch.as_tensor(logit(arr), dtype=torch.float32, device=self.config_.device)
             return self.net_(x).double().cpu().numpy()
 
     def predict_proba(self, P: np.ndarray) -> np.ndarray:
-        return 1.0 / (1.0 + np.exp(-self.logits(P)))
+        from scipy.special import expit
+
+        return expit(self.logits(P))
 
     def predict(self, P: np.ndarray) -> np.ndarray:
         return self.predict_proba(P) >= self.threshold
@@ -198,7 +218,7 @@ class NeuralSampler(Sampler):
         torch = _torch()
         self._ensure_fitted()
         torch.save(
-            {"state_dict": self.net_.state_dict(), "config": asdict(self.config), "features": list(self.task.features),
+            {"state_dict": self.net_.state_dict(), "config": asdict(self.config_), "features": list(self.task.features),
              "threshold": self.threshold},
             str(path),
         )
@@ -217,6 +237,7 @@ class NeuralSampler(Sampler):
         net = build_mlp(task.n_features, cfg)
         net.load_state_dict(blob["state_dict"])
         net.eval()
+        out.config_ = out.config
         out.net_ = net
         out.fitted_ = True
         return out

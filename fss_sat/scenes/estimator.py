@@ -180,7 +180,9 @@ class ImageEstimator:
                 out[r] = self.margins(image)
             except InputError as e:
                 raise InputError(f"image {r + 1}: {e}") from None
-        return np.clip(1.0 / (1.0 + np.exp(-out)), P_MIN, 1.0 - P_MIN)
+        from scipy.special import expit
+
+        return np.clip(expit(out), P_MIN, 1.0 - P_MIN)
 
     def estimate_dict(self, image: Any) -> dict[str, float]:
         """One image's probabilities keyed by atom name (`"on-table(milk-carton,wood-table)"`)."""

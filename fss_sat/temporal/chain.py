@@ -194,7 +194,7 @@ _NO_SEQUENCE = (
 
 
 def _logsumexp(v: np.ndarray) -> float:
-    m = float(v.max())
-    if m == -math.inf:
-        return m
-    return m + math.log(float(np.exp(v - m).sum()))
+    """`log sum exp(v)` as a float (scipy's; -inf when every entry is -inf)."""
+    from scipy.special import logsumexp
+
+    return float(logsumexp(v))
