@@ -26,6 +26,7 @@ import sys
 import tempfile
 
 from fss_sat.planning.ground_problem import Cube, GroundProblem
+from fss_sat.planning.sas import TooWide, to_sas
 
 Reply = tuple[str, tuple[int, ...] | None, str, str]  # status, action indices, message, engine
 FOUND = (0, 1, 2, 3)
@@ -39,6 +40,10 @@ KILLED_BY_LIMIT = (232, -24, 152)  # a component killed by the driver's CPU limi
 # each) it ran past 120 s, where the task solves in a second without it. Past this many
 # conditional effects in one action, the translator gets no invariant candidates.
 MAX_CONDITIONAL_EFFECTS_FOR_INVARIANTS = 500
+# Past this many ground actions the task goes to the search as SAS+ (`sas.to_sas`), skipping the
+# translator, which parses and instantiates ground PDDL at about 1 ms an action (IPC parking,
+# 51,772 actions: 45 s); below it the translator's own invariants (multi-valued variables) win.
+SAS_ABOVE_ACTIONS = 10_000
 
 
 def to_pddl(gp: GroundProblem) -> tuple[str, str]:
@@ -103,24 +108,40 @@ def to_pddl(gp: GroundProblem) -> tuple[str, str]:
     return "\n".join(out) + "\n", problem + "\n"
 
 
-def solve_fd(gp: GroundProblem, *, optimal: bool, timeout: float) -> Reply:
-    """Plan for `gp` with Fast Downward within `timeout` seconds (its `--overall-time-limit`)."""
+def _inputs(gp: GroundProblem, via: str) -> tuple[dict[str, str], list[str]]:
+    """The files Fast Downward reads ({name: text}) and the translator's options."""
+    if via == "sas" or (via == "auto" and len(gp.actions) > SAS_ABOVE_ACTIONS):
+        try:
+            return {"output.sas": to_sas(gp, gp.mutex_groups)}, []
+        except TooWide:
+            if via == "sas":
+                raise
+    domain, problem = to_pddl(gp)
+    widest = max((sum(1 for e in a.effects if e.when != ((), ()) or e.unless) for a in gp.actions), default=0)
+    translate = ["--invariant-generation-max-candidates", "0"] if widest > MAX_CONDITIONAL_EFFECTS_FOR_INVARIANTS else []
+    return {"domain.pddl": domain, "problem.pddl": problem}, translate
+
+
+def solve_fd(gp: GroundProblem, *, optimal: bool, timeout: float, via: str = "auto") -> Reply:
+    """Plan for `gp` with Fast Downward within `timeout` seconds (its `--overall-time-limit`).
+
+    `via`: `pddl` (the translator reads `to_pddl`), `sas` (the search reads `to_sas`), or `auto`
+    (SAS+ past SAS_ABOVE_ACTIONS ground actions)."""
     if optimal:  # LM-cut has neither conditional effects nor axioms (the goal's disjunctions)
         search = "astar(blind())" if gp.goal_any else "astar(hmax())" if gp.has_conditional_effects else "astar(lmcut())"
         config, name = ["--search", search], f"fast-downward {search}"
     else:
         config, name = ["--alias", "lama-first"], "fast-downward lama-first"
-    domain, problem = to_pddl(gp)
-    widest = max((sum(1 for e in a.effects if e.when != ((), ()) or e.unless) for a in gp.actions), default=0)
-    translate = ["--invariant-generation-max-candidates", "0"] if widest > MAX_CONDITIONAL_EFFECTS_FOR_INVARIANTS else []
+    files, translate = _inputs(gp, via)
     with tempfile.TemporaryDirectory(prefix="fss-fd-") as tmp:
-        for fname, text in (("domain.pddl", domain), ("problem.pddl", problem)):
+        for fname, text in files.items():
             with open(os.path.join(tmp, fname), "w") as f:
                 f.write(text)
-        code, steps, log = _run(tmp, config, timeout, translate)
+        inputs = list(files)
+        code, steps, log = _run(tmp, config, timeout, inputs, translate)
         if code in INCOMPLETE:  # no plan, no proof: blind A* is complete
             name = f"{name}, then astar(blind())"
-            code, steps, log = _run(tmp, ["--search", "astar(blind())"], timeout, translate)
+            code, steps, log = _run(tmp, ["--search", "astar(blind())"], timeout, inputs, translate)
     if code in FOUND and steps is not None:
         return "found", steps, "", name
     if code in UNSOLVABLE or code in INCOMPLETE:
@@ -134,7 +155,7 @@ def solve_fd(gp: GroundProblem, *, optimal: bool, timeout: float) -> Reply:
     return "error", None, f"Fast Downward exited with code {code}: {log}", name
 
 
-def _run(tmp: str, config: list[str], timeout: float,
+def _run(tmp: str, config: list[str], timeout: float, inputs: list[str],
          translate: list[str] | None = None) -> tuple[int | None, tuple[int, ...] | None, str]:
     """(exit code or None on timeout, the plan's action indices or None, the log's last line);
     `translate`: options for Fast Downward's translator."""
@@ -144,7 +165,7 @@ def _run(tmp: str, config: list[str], timeout: float,
         os.remove(plan)
     alias = config if config[0] == "--alias" else []
     cmd = [sys.executable, str(driver), "--plan-file", plan, "--overall-time-limit", f"{max(1, math.ceil(timeout))}s",
-           *alias, "domain.pddl", "problem.pddl",
+           *alias, *inputs,
            *(["--translate-options", *translate] if translate else []),
            *([] if alias else ["--search-options", *config])]
     # The driver and its translator and search stay in the worker's process group, which the

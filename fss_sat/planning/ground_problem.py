@@ -17,6 +17,7 @@ that is false in every state or whose positive atoms the delete relaxation never
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -66,6 +67,7 @@ class GroundProblem:
     goal_any: tuple[tuple[Cube, ...], ...]  # and at least one cube of each of these disjunctions
     metric: bool  # minimise total cost (`(:metric minimize (total-cost))`), else plan length
     atoms: tuple[str, ...] = ()  # each feature as a PDDL atom, `(on a b)`: what an engine may call it
+    mutex_groups: tuple[tuple[int, ...], ...] = ()  # inductive invariant groups: at most one true
 
     @property
     def has_conditional_effects(self) -> bool:
@@ -106,7 +108,32 @@ def ground_problem(task: Task, bits: np.ndarray) -> GroundProblem | Settled:
         goal_any=tuple(tuple((c.pos, c.neg) for c in d) for d in goal.disjunctions),
         metric=task.cost_metric,
         atoms=tuple(pddl_atom(a) for a in task.atoms),
+        mutex_groups=invariant_groups(task),
     )
+
+
+_GROUPS: dict[int, tuple[Task, tuple[tuple[int, ...], ...]]] = {}  # id(task) -> (task, groups): a few recent tasks
+_GROUPS_LOCK = threading.Lock()
+
+
+def invariant_groups(task: Task) -> tuple[tuple[int, ...], ...]:
+    """The feature groups of the task's invariants (`derive_constraints(rules="invariants")`)
+    of which at most one is true; cached for the last few tasks (planning one task from many
+    states derives them once)."""
+    with _GROUPS_LOCK:
+        hit = _GROUPS.get(id(task))
+        if hit is not None and hit[0] is task:
+            return hit[1]
+    from fss_sat.constraints.derive import derive_constraints
+
+    index = task.index
+    groups = tuple(tuple(sorted(index[a] for a in c.atoms)) for c in derive_constraints(task, rules="invariants")
+                   if c.rule == "invariant" and c.kind in ("at_most_one", "exactly_one", "mutex"))
+    with _GROUPS_LOCK:
+        _GROUPS[id(task)] = (task, groups)
+        while len(_GROUPS) > 8:
+            del _GROUPS[next(iter(_GROUPS))]
+    return groups
 
 
 def _spec(task: Task, k: int) -> GroundActionSpec:
@@ -128,4 +155,10 @@ def _spec(task: Task, k: int) -> GroundActionSpec:
             guards = adds.get(i, ())
             if always not in guards and when not in guards:  # else an add of it always fires with it
                 effects.append(GroundEffectSpec(i, False, when, tuple(guards)))
+    # An add of an atom the precondition (or the effect's condition) requires true changes
+    # nothing, nor a delete of one required false; dropped, since Fast Downward's invariant
+    # synthesis counts such an add as unbalanced (IPC parking's move-curb-to-curb(c, x, x) left
+    # it no mutex group at all). The delete guards above still see every add.
+    pos, neg = set(a.pre_pos), set(a.pre_neg)
+    effects = [e for e in effects if not (e.atom in (pos if e.value else neg) or e.atom in e.when[0 if e.value else 1])]
     return GroundActionSpec(k, (a.pre_pos, a.pre_neg), tuple(effects), a.cost)
