@@ -600,3 +600,68 @@ def test_an_action_with_hundreds_of_conditional_effects_is_planned(tmp_path):
     with Planner(timeout=60, cache=0) as p:
         out = p.plan_state(t, t.init_bits())
     assert out.status == "found" and out.plan == ("rot()", "rot()") and execute(t, t.init_bits(), out.plan)
+
+
+@pytest.mark.oracle
+@pytest.mark.parametrize("adl", [False, True], ids=["strips", "adl"])
+def test_the_sas_path_plans_exactly_when_a_goal_is_reachable(tmp_path, adl):
+    """`to_sas` (used past SAS_ABOVE_ACTIONS ground actions) forced on random tasks: Fast
+    Downward's search finds a plan exactly when uniform-cost search reaches the goal, optimal
+    plans cost the least, and every plan executes. Mutex groups come from the invariants."""
+    import random
+
+    from fss_sat.planning.execute import check_plan
+    from fss_sat.planning.fast_downward import solve_fd
+    from fss_sat.planning.ground_problem import GroundProblem, ground_problem
+    from test_invariants import _random_task
+
+    rng = random.Random(777 + adl)
+    checked = found = grouped = 0
+    while checked < 40:
+        base = _random_task(rng, tmp_path, adl=adl)
+        if base is None or not base.features:
+            continue
+        t = _with_goal(base, tmp_path, rng)
+        checked += 1
+        reach = _search(t, t.init_bits())
+        goal_costs = [c for s, c in reach.items() if t.goal_satisfied(np.array(s))]
+        gp = ground_problem(t, t.init_bits())
+        if not isinstance(gp, GroundProblem):
+            assert (gp.status == "found") == (0 in goal_costs) and (gp.status == "unsolvable") == (not goal_costs)
+            continue
+        grouped += bool(gp.mutex_groups)
+        for optimal in (True, False):
+            status, steps, message, _ = solve_fd(gp, optimal=optimal, timeout=30, via="sas")
+            if not goal_costs:
+                assert status == "unsolvable", message
+                continue
+            assert status == "found", message
+            plan = tuple(str(t.actions[gp.actions[k].index]) for k in steps)
+            verdict = check_plan(t, t.init_bits(), plan)
+            assert verdict.ok, verdict.reason
+            if optimal:
+                assert verdict.cost == min(goal_costs)
+        found += bool(goal_costs)
+    assert found >= 8 and grouped >= 3
+
+
+def test_the_sas_path_keeps_costs_and_goal_disjunctions(tmp_path):
+    """Action costs (optimal = Dijkstra on the road map) and a goal with disjunctions (derived
+    variables) through `to_sas`."""
+    from fss_sat import load_task
+    from fss_sat.planning.execute import check_plan
+    from fss_sat.planning.fast_downward import solve_fd
+    from fss_sat.planning.ground_problem import ground_problem
+
+    (tmp_path / "domain.pddl").write_text(ROADS)
+    (tmp_path / "p.pddl").write_text(
+        "(define (problem r) (:domain roads) (:objects a b c d - place)"
+        " (:init (at a) (road a b) (road b d) (road a c) (road c d) (road a d)"
+        " (= (length a b) 1) (= (length b d) 1) (= (length a c) 2) (= (length c d) 2) (= (length a d) 5) (= (total-cost) 0))"
+        " (:goal (and (or (at d) (at c)) (or (at d) (at b)))) (:metric minimize (total-cost)))\n")
+    t = load_task(tmp_path / "domain.pddl", tmp_path / "p.pddl")
+    gp = ground_problem(t, t.init_bits())
+    assert gp.goal_any and gp.metric
+    status, steps, message, _ = solve_fd(gp, optimal=True, timeout=30, via="sas")
+    plan = tuple(str(t.actions[gp.actions[k].index]) for k in steps)
+    assert status == "found" and plan == ("drive(a,b)", "drive(b,d)") and check_plan(t, t.init_bits(), plan).cost == 2
