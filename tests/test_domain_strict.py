@@ -13,7 +13,8 @@ from pathlib import Path
 
 import pytest
 
-from fss_sat import PddlError, StateSpace, load_task
+from fss_sat import StateSpace, load_task
+from fss_sat.errors import PddlError
 from fss_sat.errors import PddlWarning
 from conftest import problem_paths
 
@@ -85,10 +86,16 @@ def test_negative_init_literal_is_dropped_with_a_warning(tmp_path):
     assert "ontable(a)" in t.atoms_from_bits(t.init_bits())
 
 
-def test_positive_init_gives_no_warning():
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        load_task("blocksworld", "p03")
+def test_positive_init_gives_no_warning(tmp_path):
+    # the same files as the negative-literal case above, written the same way, minus the literal
+    d, p = _write(tmp_path, BW_DOMAIN)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        t = load_task(d, p)
+    assert [str(w.message) for w in caught] == []
+    init = set(t.atoms_from_bits(t.init_bits()))
+    assert {"ontable(a)", "ontable(b)", "ontable(c)"} <= init  # every positive literal of :init is kept
+    assert t.n_features == 19 and _n_states(t) == _n_states(load_task("blocksworld", "p03"))
 
 
 def test_two_actions_with_one_name_are_refused(tmp_path):
