@@ -238,9 +238,9 @@ def main() -> None:
         assert [(a.name, a.args) for a in t.actions] == reachable_actions(full), f"{name}: differs from the oracle"
         rules = () if not any(p.derived for p in full.predicates) else None
         t_cross, t_load, t_fix = _medians([
-            lambda: load_task(domain, problem, reachable_only=False),
-            lambda: load_task(domain, problem),
-            lambda: relaxed_groundings(*_inputs(full), rules),
+            lambda d=domain, p=problem: load_task(d, p, reachable_only=False),
+            lambda d=domain, p=problem: load_task(d, p),
+            lambda f=full, r=rules: relaxed_groundings(*_inputs(f), r),
         ], args.repeats)
         cand = sum(math.prod(len(full.objects_of(ty)) for _, ty in s.params) for s in full.schemas)
         print(f"| {name} | {len(full.objects)} | {len(full.schemas)} | {cand:,} | {len(full.actions):,} "

@@ -33,10 +33,10 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import re
 import shutil
 import statistics
-import os
 import subprocess
 import sys
 import tempfile

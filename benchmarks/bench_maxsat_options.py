@@ -15,8 +15,8 @@ import argparse
 import time
 
 import numpy as np
-
 from bench_samplers import noisy_frames
+
 from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.problems import generated_task
 from fss_sat.samplers import MaxSatSampler, log_likelihood

@@ -22,9 +22,9 @@ import time
 
 import numpy as np
 
+from fss_sat.domain import load_task
 from fss_sat.evaluation.bench import _noise_model, default_domains_dir, resolve_problems
 from fss_sat.evaluation.trajectories import random_walk
-from fss_sat.domain import load_task
 from fss_sat.statespace import StateSpace
 
 PRESETS = ("vlm", "vlm-instruct", "vision", "vision-instruct")

@@ -3,8 +3,11 @@
 Load a PDDL task, derive its constraints, and turn an estimator's per-feature probabilities
 into the maximum-likelihood state that obeys the domain, exactly.
 
-Every public name is loaded on first use (PEP 562), so `import fss_sat` loads no solver
-(pysat, ortools), torch, scikit-learn, scipy or matplotlib until something needs them.
+The names here are the ones a user needs; everything else lives in its room's namespace
+(`fss_sat.constraints`, `fss_sat.encode`, `fss_sat.compiled`, `fss_sat.debug`,
+`fss_sat.errors`, `fss_sat.planning`, ...; docs/api.md lists them). Every name is loaded on
+first use (PEP 562), so `import fss_sat` loads no solver (pysat, ortools), torch,
+scikit-learn, scipy or matplotlib until something needs them.
 """
 
 from __future__ import annotations
@@ -16,73 +19,71 @@ __version__ = "0.1.0"
 
 #: public name -> module that defines it; each module is imported on first access
 _LAZY: dict[str, str] = {
-    "ConstrainedEstimator": "fss_sat.adapters",
-    "Constraint": "fss_sat.constraints.base",
-    "ConstraintConfig": "fss_sat.constraints.base",
-    "compile_task": "fss_sat.encode",
-    "derive_constraints": "fss_sat.constraints.derive",
-    "CheckReport": "fss_sat.debug",
-    "Explanation": "fss_sat.debug",
-    "check": "fss_sat.debug",
-    "explain": "fss_sat.debug",
-    "GroundAction": "fss_sat.domain",
-    "Task": "fss_sat.domain",
+    # tasks and states
     "load_task": "fss_sat.domain",
-    "Encoding": "fss_sat.encode",
-    "encode": "fss_sat.encode",
-    "FssSatError": "fss_sat.errors",
-    "GroundingError": "fss_sat.errors",
-    "InputError": "fss_sat.errors",
-    "PddlError": "fss_sat.errors",
-    "SolverError": "fss_sat.errors",
-    "StateSpaceError": "fss_sat.errors",
+    "list_domains": "fss_sat.shipped",
+    "Task": "fss_sat.domain",
     "Atom": "fss_sat.features",
-    "parse_atom": "fss_sat.features",
-    "Circuit": "fss_sat.compiled",
-    "CompileConfig": "fss_sat.compiled",
-    "CompiledCircuit": "fss_sat.compiled",
-    "compile_circuit": "fss_sat.compiled",
-    "CompiledSampler": "fss_sat.samplers.compiled",
-    "ExactSampler": "fss_sat.samplers.exact",
+    "StateSpace": "fss_sat.statespace",
+    # constraints and their CNF
+    "derive_constraints": "fss_sat.constraints.derive",
+    "compile_task": "fss_sat.encode",
+    # samplers
+    "ThresholdSampler": "fss_sat.samplers.threshold",
     "GreedyCoocSampler": "fss_sat.samplers.greedy",
     "MaxSatSampler": "fss_sat.samplers.maxsat",
-    "NotFittedError": "fss_sat.samplers.base",
-    "ThresholdSampler": "fss_sat.samplers.threshold",
-    "StateSpace": "fss_sat.statespace",
-    "StateSpaceConfig": "fss_sat.statespace",
-    "TemporalSampler": "fss_sat.temporal",
-    "TransitionModel": "fss_sat.temporal",
-    "list_domains": "fss_sat.shipped",
-    # torch-backed parts
+    "ExactSampler": "fss_sat.samplers.exact",
+    "CompiledSampler": "fss_sat.samplers.compiled",
     "NeuralSampler": "fss_sat.samplers.neural",
-    "NeuralConfig": "fss_sat.samplers.neural",
-    "Pipeline": "fss_sat.samplers.neural",
-    "TorchCircuit": "fss_sat.compiled.torch_passes",
+    "TemporalSampler": "fss_sat.temporal",
+    "ConstrainedEstimator": "fss_sat.adapters",
+    # debugging
+    "check": "fss_sat.debug",
+    "explain": "fss_sat.debug",
+    # errors
+    "FssSatError": "fss_sat.errors",
+    "InputError": "fss_sat.errors",
 }
 
-__all__ = sorted(_LAZY)
+__all__ = [
+    "Atom",
+    "CompiledSampler",
+    "ConstrainedEstimator",
+    "ExactSampler",
+    "FssSatError",
+    "GreedyCoocSampler",
+    "InputError",
+    "MaxSatSampler",
+    "NeuralSampler",
+    "StateSpace",
+    "Task",
+    "TemporalSampler",
+    "ThresholdSampler",
+    "check",
+    "compile_task",
+    "derive_constraints",
+    "explain",
+    "list_domains",
+    "load_task",
+]
 
 if TYPE_CHECKING:  # static analysers and IDEs see the names; nothing is imported at run time
     from fss_sat.adapters import ConstrainedEstimator
-    from fss_sat.compiled import Circuit, CompileConfig, CompiledCircuit, compile_circuit
-    from fss_sat.compiled.torch_passes import TorchCircuit
-    from fss_sat.constraints.base import Constraint, ConstraintConfig
     from fss_sat.constraints.derive import derive_constraints
-    from fss_sat.debug import CheckReport, Explanation, check, explain
-    from fss_sat.domain import GroundAction, Task, load_task
-    from fss_sat.encode import Encoding, compile_task, encode
-    from fss_sat.errors import FssSatError, GroundingError, InputError, PddlError, SolverError, StateSpaceError
-    from fss_sat.features import Atom, parse_atom
-    from fss_sat.samplers.base import NotFittedError
+    from fss_sat.debug import check, explain
+    from fss_sat.domain import Task, load_task
+    from fss_sat.encode import compile_task
+    from fss_sat.errors import FssSatError, InputError
+    from fss_sat.features import Atom
     from fss_sat.samplers.compiled import CompiledSampler
     from fss_sat.samplers.exact import ExactSampler
     from fss_sat.samplers.greedy import GreedyCoocSampler
     from fss_sat.samplers.maxsat import MaxSatSampler
-    from fss_sat.samplers.neural import NeuralConfig, NeuralSampler, Pipeline
+    from fss_sat.samplers.neural import NeuralSampler
     from fss_sat.samplers.threshold import ThresholdSampler
     from fss_sat.shipped import list_domains
-    from fss_sat.statespace import StateSpace, StateSpaceConfig
-    from fss_sat.temporal import TemporalSampler, TransitionModel
+    from fss_sat.statespace import StateSpace
+    from fss_sat.temporal import TemporalSampler
 
 
 def __getattr__(name: str) -> Any:

@@ -108,7 +108,7 @@ class StateRow:
     score: float
     violated: tuple  # tuple[fss_sat.debug.Violation, ...]
     per_rule: tuple[RuleCount, ...]
-    explanation: object | None  # fss_sat.Explanation for invalid states, else None
+    explanation: object | None  # fss_sat.debug.Explanation for invalid states, else None
 
     @property
     def n_satisfied(self) -> int:
@@ -181,8 +181,8 @@ def _scene(
     from fss_sat.debug import explain, violated_rows, violations
     from fss_sat.domain import load_task
     from fss_sat.samplers import GreedyCoocSampler, MaxSatSampler, ThresholdSampler
-    from fss_sat.statespace import StateSpace
     from fss_sat.samplers.base import log_likelihood, log_odds
+    from fss_sat.statespace import StateSpace
 
     task = load_task(domain, problem)
     space = StateSpace.build(task)

@@ -19,9 +19,9 @@ spreadsheets save CSV, is skipped.
 from __future__ import annotations
 
 import csv
-import math
 import io as _io
 import json
+import math
 import re
 import sys
 from collections.abc import Callable, Iterable, Iterator, Sequence

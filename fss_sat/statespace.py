@@ -8,9 +8,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from fss_sat.bfs import search
-from fss_sat.packed import action_masks, pack_rows, row_keys, unpack_rows
 from fss_sat.domain import Task
 from fss_sat.errors import InputError, StateSpaceError
+from fss_sat.packed import action_masks, pack_rows, row_keys, unpack_rows
 
 if TYPE_CHECKING:  # numpy loads with the first array work, not with this module
     import numpy as np

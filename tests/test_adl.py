@@ -25,7 +25,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fss_sat import GroundingError, PddlError, StateSpace, load_task
+from conftest import slow_unless
+from fss_sat import StateSpace, load_task
+from fss_sat.errors import GroundingError, PddlError
 from fss_sat.errors import GroundingError
 
 ADL = Path(__file__).resolve().parent / "data" / "adl"
@@ -43,6 +45,7 @@ CASES = {
     "derived": ("derived", "derived_p1", ("derived_up", "derived_up_p1")),
 }
 NAMES = sorted(CASES)
+LOOP_NAMES = slow_unless(NAMES, ["derived", "elevator", "switches"])  # the edit loop's share
 
 
 def _paths(name: str) -> tuple[str, str]:
@@ -187,7 +190,9 @@ def up_oracle():
     return _up
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.planner
+@pytest.mark.oracle
+@pytest.mark.parametrize("name", LOOP_NAMES)
 def test_reachable_states_and_goals_match_unified_planning(name, up_oracle):
     task = _task(name)
     edges, goals = up_oracle(name)
@@ -200,7 +205,9 @@ def test_reachable_states_and_goals_match_unified_planning(name, up_oracle):
         assert task.goal_satisfied(sp.bits(i)) == by_state[frozenset(sp.atoms(i))], sp.atoms(i)
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.planner
+@pytest.mark.oracle
+@pytest.mark.parametrize("name", LOOP_NAMES)
 def test_apply_matches_the_oracle_successor_of_every_action(name, up_oracle):
     task = _task(name)
     edges, _ = up_oracle(name)
@@ -319,7 +326,8 @@ def _fd(name: str, tmp: str):
     return universe, goals
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.oracle
+@pytest.mark.parametrize("name", LOOP_NAMES)
 def test_reachable_states_and_goals_match_fast_downward(name, tmp_path_factory):
     task = _task(name)
     universe, goals = _fd(name, str(tmp_path_factory.getbasetemp()))
@@ -337,7 +345,7 @@ def test_reachable_states_and_goals_match_fast_downward(name, tmp_path_factory):
 # ---------------------------------------------------------------- consumers
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", LOOP_NAMES)
 def test_action_tables_and_successor_lists_equal_task_apply(name):
     from fss_sat.temporal import ActionTables, action_names, resolve_action
 
@@ -366,7 +374,7 @@ def test_action_tables_and_successor_lists_equal_task_apply(name):
             assert np.array_equal(bits[t], tables.apply(s, int(k)))
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", LOOP_NAMES)
 def test_relaxed_reachability_is_sound(name):
     from fss_sat.constraints.static import relaxed_reachable
 
@@ -374,7 +382,7 @@ def test_relaxed_reachability_is_sound(name):
     assert not (_space(name).bit_matrix() & ~reached).any()
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", LOOP_NAMES)
 def test_static_and_cycle_constraints_hold_in_every_reachable_state(name):
     from fss_sat.constraints.derive import derive_constraints
 
@@ -457,6 +465,7 @@ def test_loading_is_deterministic_across_processes():
     assert res.stdout.strip() == repr(here)
 
 
+@pytest.mark.oracle
 def test_dnf_algebra_against_truth_tables():
     import random
 
@@ -596,6 +605,7 @@ ASSEMBLY_P = """(define (problem parts-12) (:domain parts)
  (:goal (complete whole)))"""
 
 
+@pytest.mark.oracle
 def test_static_atoms_with_variables_no_init_atom_matches_are_false_before_the_normal_form(tmp_path):
     task = _same_states_as_fast_downward(ASSEMBLY, ASSEMBLY_P, tmp_path)
     finish = next(s for s in task.schemas if s.name == "finish")
@@ -690,6 +700,7 @@ AXIOMS_P = """(define (problem parts-7) (:domain parts)
  (:goal (complete whole)))"""
 
 
+@pytest.mark.oracle
 def test_an_effect_condition_past_the_budget_becomes_derived_predicates_and_stays_exact(tmp_path):
     task = _same_states_as_fast_downward(AXIOMS, AXIOMS_P, tmp_path)
     made = [p for p in task.predicates if "@" in p.name]

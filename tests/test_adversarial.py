@@ -20,6 +20,7 @@ CONFIGS = [("cpsat", "auto"), ("cpsat", "eager"), ("cpsat", "levels"), ("cpsat",
            ("rc2", "auto"), ("rc2", "eager"), ("rc2", "lazy")]  # the solver tier alone
 
 
+@pytest.mark.oracle
 @pytest.mark.parametrize("domain,problem,other", SMALL)
 def test_every_family_gives_the_enumeration_optimum(domain, problem, other):
     t, o = task(domain, problem), task(domain, other)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import problem_paths, task
+from conftest import slow_unless
 from fss_sat.errors import InputError
 from fss_sat.evaluation.batch import SamplerJob, chunks, clear_cache, run_batch, run_chunk, worker_sampler
 from fss_sat.evaluation.estimators import estimate
@@ -63,7 +64,8 @@ def test_worker_cache_builds_once_per_job_key():
     assert worker_sampler(_job("greedy", train[:50])) is not a  # other training data, other key
 
 
-@pytest.mark.parametrize("name", ["threshold", "greedy", "maxsat", "exact"])
+@pytest.mark.dask
+@pytest.mark.parametrize("name", slow_unless(["threshold", "greedy", "maxsat", "exact"], ["exact"]))
 def test_local_dask_cluster_matches_serial(name):
     distributed = pytest.importorskip("distributed")
     t, P, train = _setup()
@@ -79,12 +81,14 @@ def test_local_dask_cluster_matches_serial(name):
                 _same(serial, run_batch(job, P, thresholds=THRESHOLDS, chunk=100))
 
 
+@pytest.mark.dask
 def test_joblib_threads_match_serial():
     t, P, train = _setup()
     job = _job("maxsat", train)
     _same(run_batch(job, P, thresholds=THRESHOLDS), run_batch(job, P, thresholds=THRESHOLDS, n_jobs=2, backend="threading"))
 
 
+@pytest.mark.dask
 def test_bad_input(monkeypatch):
     import fss_sat.evaluation.batch
 
@@ -98,6 +102,8 @@ def test_bad_input(monkeypatch):
         run_batch(_job("threshold", train), P, dask="tcp://127.0.0.1:9")
 
 
+@pytest.mark.slow
+@pytest.mark.dask
 def test_bench_cli_on_a_dask_scheduler_matches_serial(tmp_path):
     distributed = pytest.importorskip("distributed")
     import json

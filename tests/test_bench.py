@@ -58,6 +58,7 @@ def test_complete_samplers_are_always_valid():
     assert bw.n_dead == 4 and bw.validity_kind == "reachable"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("domain", ["tables", "realrobot"])
 def test_greedy_validity_at_least_threshold(domain):
     rows = preset_rows()
@@ -68,6 +69,7 @@ def test_greedy_validity_at_least_threshold(domain):
     assert g.validity > t.validity and g.validity_auc > t.validity_auc
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("domain", ["tables", "realrobot"])
 @pytest.mark.parametrize("est", ["vlm", "vlm-instruct"])
 def test_exact_marginals_rank_at_least_as_well_as_the_raw_estimator(domain, est):
@@ -78,6 +80,7 @@ def test_exact_marginals_rank_at_least_as_well_as_the_raw_estimator(domain, est)
     assert rows[domain, est, "maxsat"].micro_pr_auc == pytest.approx(rows[domain, est, "exact"].micro_pr_auc)
 
 
+@pytest.mark.slow
 def test_rows_are_pooled_over_seeds():
     rows = preset_rows()
     assert {r.frames for r in rows.values()} == {200}
@@ -95,6 +98,7 @@ def test_resolve_problems_forms():
         resolve_problems(["nope"], None, DOMAINS)
 
 
+@pytest.mark.slow
 def test_cli_quick_end_to_end(tmp_path):
     out, plots = tmp_path / "rows.json", tmp_path / "plots"
     r = run_cli("bench", "--quick", "--frames", "30", "--json", str(out), "--plots", str(plots))
@@ -132,6 +136,7 @@ def test_cli_bad_options(args, msg):
     assert len(lines) == 1 and lines[0].startswith("error:") and msg in lines[0], r.stderr
 
 
+@pytest.mark.slow
 def test_rows_report_solver_timeouts_and_gap_bounds():
     """maxsat and exact claim an optimum (gap 0, no timeouts here); threshold and greedy do not."""
     rows = preset_rows()

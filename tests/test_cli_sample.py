@@ -108,6 +108,8 @@ def test_missing_probs_file_and_bad_sampler(tmp_path):
     assert r.returncode == 2 and "unknown sampler 'magic'" in r.stderr
 
 
+@pytest.mark.slow
+@pytest.mark.torch
 @pytest.mark.parametrize("sampler", ["nn", "nn+greedy", "nn+maxsat", "nn+exact"])
 def test_neural_samplers_from_the_cli(tmp_path, sampler):
     from fss_sat.evaluation.trajectories import random_walk

@@ -9,7 +9,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from conftest import shipped_problems, space, task
-from fss_sat import InputError, SolverError
+from conftest import loop_problems, slow_unless
+from fss_sat import InputError
+from fss_sat.errors import SolverError
 from fss_sat.compiled import CompileConfig, CompiledCircuit, auto_order, compile_circuit, compile_encoding, compile_states
 from fss_sat.encode import compile_task
 from fss_sat.problems import generated_task
@@ -51,7 +53,7 @@ def same_arrays(a, b) -> bool:
     return all(np.array_equal(getattr(a, k), getattr(b, k)) for k in ("order", "level_ptr", "var", "lo", "hi"))
 
 
-@pytest.mark.parametrize("domain,problem", ENUMERABLE)
+@pytest.mark.parametrize("domain,problem", loop_problems(ENUMERABLE))
 def test_both_routes_give_the_same_diagram_and_the_bfs_count(domain, problem):
     cnf, states = circuits(domain, problem)
     assert same_arrays(cnf, states)  # reduced OBDDs are canonical for a fixed order
@@ -59,7 +61,8 @@ def test_both_routes_give_the_same_diagram_and_the_bfs_count(domain, problem):
     assert cnf.n_nodes == cnf.level_ptr[-1] and cnf.var[-1] == -1
 
 
-@pytest.mark.parametrize("domain,problem", ENUMERABLE)
+@pytest.mark.oracle
+@pytest.mark.parametrize("domain,problem", loop_problems(ENUMERABLE))
 def test_map_marginals_and_log_partition_equal_enumeration(domain, problem):
     t = task(domain, problem)
     P = frames(domain, problem, 60, seed=len(domain) * 7 + int(problem[1:]))
@@ -125,7 +128,7 @@ def test_samples_follow_the_posterior():
     assert chisquare(f_obs, f_exp).pvalue > 1e-3
 
 
-@pytest.mark.parametrize("n", [10, 12])
+@pytest.mark.parametrize("n", slow_unless([10, 12], [10]))
 def test_blocksworld_count_matches_closed_form(n):
     t = generated_task("blocksworld", n)
     cfg = CompileConfig(max_nodes=40_000_000, max_seconds=900)
@@ -156,6 +159,7 @@ def _devices():
     return ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
 
 
+@pytest.mark.torch
 @pytest.mark.parametrize("device", _devices())
 @pytest.mark.parametrize("domain,problem", [("blocksworld", "p04"), ("tables", "p02"), ("containers", "p04")])
 def test_torch_passes_equal_numpy_and_gradients_are_marginals(domain, problem, device):
@@ -180,6 +184,7 @@ def test_torch_passes_equal_numpy_and_gradients_are_marginals(domain, problem, d
     assert space(domain, problem).contains_many(S.reshape(-1, c.n_features)).all()
 
 
+@pytest.mark.torch
 def test_torch_training_step_raises_the_constrained_likelihood():
     from fss_sat.compiled import TorchCircuit
 

@@ -30,6 +30,7 @@ def weights(t, n, seed):
     return P, log_odds(P, 0.5)
 
 
+@pytest.mark.oracle
 @pytest.mark.parametrize("domain,problem", PROBLEMS)
 def test_map_matches_enumeration_one_frame_and_batched(domain, problem):
     t = task(domain, problem)
@@ -64,6 +65,7 @@ def enumerated_marginals(M: np.ndarray, W: np.ndarray) -> np.ndarray:
     return (Q / Q.sum(axis=1, keepdims=True)) @ M.astype(float)
 
 
+@pytest.mark.oracle
 @pytest.mark.parametrize("domain,problem", PROBLEMS)
 def test_linear_marginals_equal_the_log_space_pass_and_enumeration(domain, problem):
     t = task(domain, problem)

@@ -9,6 +9,7 @@ import pytest
 from pysat.solvers import Solver
 
 from conftest import DATA, problem_paths, run_cli, shipped_problems, space, task
+from conftest import loop_problems
 from fss_sat import load_task
 from fss_sat.constraints.base import ConstraintConfig
 from fss_sat.constraints.cooccurrence import cooccurrence_constraints
@@ -26,7 +27,7 @@ ENUMERABLE = [
 ]
 
 
-@pytest.mark.parametrize("domain,problem", ENUMERABLE)
+@pytest.mark.parametrize("domain,problem", loop_problems(ENUMERABLE))
 def test_every_reachable_state_satisfies_the_hard_clauses(domain, problem):
     t = task(domain, problem)
     enc = compile_task(t)
@@ -58,6 +59,7 @@ def test_all_sound_rules_are_complete(domain, problem, expected):
     assert enumerate_count(compile_task(t), cap=100_000) == (expected, False)
 
 
+@pytest.mark.slow
 def test_blocksworld4_model_counts_per_rule_set():
     """The issue's reference counts: groups 180, + pairwise 147, + 3- and 4-cycle bans 125."""
     t = task("blocksworld", "p04")
@@ -126,7 +128,7 @@ def test_wcnf_text_has_var_and_rule_comments():
     assert all(line.startswith(("c ", "h ")) for line in text.splitlines())
 
 
-@pytest.mark.parametrize("domain,problem", shipped_problems())
+@pytest.mark.parametrize("domain,problem", loop_problems(shipped_problems()))
 def test_checked_in_encodings_are_current(domain, problem):
     path = encodings_root() / domain / f"{problem}.wcnf"  # the shipped encodings (the checkout's when editable)
     assert path.is_file(), f"{path} missing: run fss-sat compile --all"
@@ -145,7 +147,8 @@ FD_PROBLEMS = [
 ]
 
 
-@pytest.mark.parametrize("domain,problem", FD_PROBLEMS)
+@pytest.mark.oracle
+@pytest.mark.parametrize("domain,problem", loop_problems(FD_PROBLEMS))
 def test_fast_downward_mutex_pairs_are_unsatisfiable_under_ours(domain, problem, tmp_path):
     t = task(domain, problem)
     enc = compile_task(t)

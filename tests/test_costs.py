@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 import fd_oracle
-from fss_sat import GroundingError, PddlError, StateSpace, compile_task, load_task
+from fss_sat import StateSpace, compile_task, load_task
+from fss_sat.errors import GroundingError, PddlError
 
 DOMAIN = """(define (domain costly)
   (:requirements :typing :action-costs)

@@ -29,6 +29,7 @@ def test_render_refuses_bad_output_and_seed_before_work(tmp_path, states_csv, ca
     assert "Traceback" not in r.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.planner
 def test_plan_cli_exit_codes(tmp_path):
     r = run_cli("plan", "tables", "p01", "--json")

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import DATA, problem_paths, run_cli, shipped_problems, space, task
+from conftest import loop_problems
 from fss_sat import load_task
 from fss_sat.compiled import CompileConfig
 from fss_sat.constraints.derive import derive_constraints
@@ -47,7 +48,7 @@ def _one_bad_flip(t, s) -> tuple[np.ndarray, int]:
     raise AssertionError("every single flip of the sampled states is reachable")
 
 
-@pytest.mark.parametrize("domain,problem", ENUMERABLE)
+@pytest.mark.parametrize("domain,problem", loop_problems(ENUMERABLE))
 def test_single_flip_is_explained_and_repaired_by_one_flip(domain, problem):
     s = _enumerable(domain, problem)
     t = task(domain, problem)
@@ -280,6 +281,7 @@ def test_explain_cli_json_and_human():
     assert h.returncode == 0 and "violated constraints" in h.stdout and "a → b → c → a" in h.stdout
 
 
+@pytest.mark.slow
 def test_explain_cli_state_file_row(tmp_path):
     t = task("blocksworld", "p03")
     path = tmp_path / "s.csv"
@@ -333,6 +335,7 @@ def test_bad_input_exits_2_with_one_error_line(tmp_path, args, needle):
 # ---------------------------------------------------------------- the buggy domain of the README walk-through
 
 
+@pytest.mark.slow
 def test_buggy_stack_is_exposed_by_check_and_explain():
     """`stack` forgets `(not (holding ?x))`: the hand invariants vanish, the space explodes,
     and ground-truth states from the real domain are unreachable in the model."""
@@ -360,6 +363,7 @@ def test_buggy_stack_is_exposed_by_check_and_explain():
     assert not ex.valid and ex.satisfies_constraints and ex.nearest_reachable_flips == ("holding(a)",)
 
 
+@pytest.mark.slow
 def test_buggy_walkthrough_cli():
     r = run_cli("explain", *BUGGY, "--state", "on(a,b) ontable(b) ontable(c) clear(a) clear(c) handempty()")
     assert r.returncode == 0, r.stderr

@@ -80,6 +80,7 @@ def test_cli_demo_json_parses(tmp_path, monkeypatch, capsys):
     assert [v["rule"] for v in gr["violated"]] == ["acyclic(on)"]
 
 
+@pytest.mark.oracle
 def test_tables_scene_against_oracle(demo):
     task, p, space = _frame_and_space("tables", "p01", TABLES_FRAME)
     sc = demo.scenes[0]
@@ -103,6 +104,7 @@ def test_tables_scene_against_oracle(demo):
     assert ms.n_satisfied == sc.n_constraints
 
 
+@pytest.mark.oracle
 def test_blocksworld_scene_against_oracle(demo):
     task, p, space = _frame_and_space("blocksworld", "p03", BLOCKS_FRAME)
     sc = demo.scenes[1]

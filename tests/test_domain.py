@@ -8,7 +8,9 @@ import pytest
 from pddl import parse_domain, parse_problem
 
 from conftest import DATA, problem_paths, shipped_problems, task
-from fss_sat import GroundingError, InputError, PddlError, load_task
+from conftest import loop_problems
+from fss_sat import InputError, load_task
+from fss_sat.errors import GroundingError, PddlError
 
 
 def _brute_force_features(dpath: str, ppath: str) -> set[str]:
@@ -48,7 +50,8 @@ def _brute_force_features(dpath: str, ppath: str) -> set[str]:
     return out
 
 
-@pytest.mark.parametrize("domain,problem", shipped_problems())
+@pytest.mark.oracle
+@pytest.mark.parametrize("domain,problem", loop_problems(shipped_problems()))
 def test_feature_space_equals_brute_force_product(domain, problem):
     t = task(domain, problem)
     assert len(set(t.features)) == len(t.features)

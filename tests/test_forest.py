@@ -30,6 +30,7 @@ def _out_groups() -> list[Constraint]:
     return [Constraint("test", "at_most_one", "test", tuple(e for e in EDGES if e.startswith(f"r({u},"))) for u in NODES]
 
 
+@pytest.mark.oracle
 def test_every_acyclic_functional_edge_set_satisfies_the_cuts():
     cuts = forest_cuts(ACYCLIC, _out_groups())
     assert len(cuts) == 1 + len(NODES)
@@ -70,6 +71,7 @@ def test_every_reachable_state_satisfies_the_cuts(domain, problem):
         assert int(X[:, cols].sum(axis=1).max()) <= bound, (atoms, bound)
 
 
+@pytest.mark.oracle
 @pytest.mark.parametrize("family", ["all-0", "all-0.1", "noisy-4"])
 def test_levels_with_cuts_give_the_enumeration_optimum(family):
     t = generated_task("blocksworld", 6)

@@ -62,6 +62,7 @@ columns = st.lists(
 )
 
 
+@pytest.mark.slow
 @FUZZ
 @given(header=columns, rows=st.lists(st.lists(cells, max_size=18), max_size=6), sampler=st.sampled_from(["threshold", "greedy", "maxsat"]))
 def test_random_csv(tmp_path, capsys, header, rows, sampler):
@@ -88,6 +89,7 @@ objects = st.dictionaries(st.sampled_from([*TABLES.features, "frame", "nope()", 
 lines = st.one_of(objects.map(json.dumps), st.sampled_from(["", "{", "[]", "null", "1", '"x"', "{}", "[" * 5000 + "]" * 5000]))
 
 
+@pytest.mark.slow
 @FUZZ
 @given(body=st.lists(lines, max_size=6), backend=st.sampled_from(["rc2", "cpsat"]))
 def test_random_jsonl(tmp_path, capsys, body, backend):
@@ -98,6 +100,7 @@ def test_random_jsonl(tmp_path, capsys, body, backend):
         assert _output_rows(out) == _frames_in(body)
 
 
+@pytest.mark.slow
 @FUZZ
 @given(data=st.binary(max_size=300), suffix=st.sampled_from([".csv", ".jsonl"]))
 def test_random_bytes(tmp_path, capsys, data, suffix):

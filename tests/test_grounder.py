@@ -27,6 +27,7 @@ from unittest import mock
 import pytest
 
 from conftest import DATA, ROOT, problem_paths, shipped_problems, task
+from conftest import loop_problems
 from fss_sat import load_task
 from fss_sat.domain import GroundAction, Task
 from fss_sat.domain import ground_schemas as L
@@ -100,7 +101,8 @@ def _check_wired(domain, problem) -> tuple[Task, Task]:
 # ---------------------------------------------------------------- shipped and test data
 
 
-@pytest.mark.parametrize("domain,problem", shipped_problems())
+@pytest.mark.oracle
+@pytest.mark.parametrize("domain,problem", loop_problems(shipped_problems()))
 def test_shipped_problems(domain, problem):
     full, wired = _check_wired(*problem_paths(domain, problem))
     _check(full)
@@ -125,6 +127,8 @@ def _data_pairs() -> list[tuple[Path, Path]]:
     return out
 
 
+@pytest.mark.slow
+@pytest.mark.oracle
 def test_every_loadable_problem_under_tests_data():
     checked = adl = 0
     for d, p in _data_pairs():
@@ -250,6 +254,8 @@ def _random_pddl(rng: random.Random, adl: bool) -> tuple[str, str]:
     return domain, f"(define (problem q) (:domain r) (:objects {odecl}) (:init {init}) (:goal (and)))"
 
 
+@pytest.mark.slow
+@pytest.mark.oracle
 @pytest.mark.parametrize("adl", [False, True])
 def test_random_tasks(adl):
     rng = random.Random(15 + adl)
@@ -268,6 +274,7 @@ def test_random_tasks(adl):
     assert checked >= 100 and interesting >= 20, (checked, interesting)
 
 
+@pytest.mark.oracle
 def test_benchmark_generators():
     spec = importlib.util.spec_from_file_location("bench_grounding", ROOT / "benchmarks" / "bench_grounding.py")
     bench = importlib.util.module_from_spec(spec)
@@ -286,6 +293,7 @@ def _tiny(domain_body: str, objects: str, init: str) -> Task:
     return load_task(domain, f"(define (problem p) (:domain d) (:objects {objects}) (:init {init}) (:goal (and)))")
 
 
+@pytest.mark.oracle
 def test_semantics_on_small_cases():
     t = _tiny(
         """(:constants b1 - b)
@@ -310,6 +318,7 @@ def test_semantics_on_small_cases():
     _check(t)
 
 
+@pytest.mark.oracle
 def test_relaxed_prune_matches_the_oracle_and_keeps_order():
     t = task("hanoi", "p05")
     assert relaxed_prune(t.actions, t.init) == tuple(_oracle(t.actions, t.init)[0])
@@ -325,6 +334,7 @@ def _fingerprint() -> str:
     return json.dumps([[r.bindings, r.reached, [str(a) for a in r.atoms]] for r in out])
 
 
+@pytest.mark.slow
 def test_deterministic_across_runs_and_hash_seeds():
     assert _fingerprint() == _fingerprint()
     code = "import sys; sys.path.insert(0, 'tests'); from test_grounder import _fingerprint; print(_fingerprint())"
@@ -354,6 +364,7 @@ def _both_paths(domain, problem) -> tuple[Task, Task]:
     return out[0], out[1]
 
 
+@pytest.mark.slow
 def test_arithmetic_grounding_equals_the_generic_path():
     checked = simple = 0
     pairs = [problem_paths(d, p) for d, p in shipped_problems()] + _data_pairs()

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import SMALL, problem_paths, run_cli, shipped_problems, space, task
+from conftest import loop_problems
 from fss_sat import load_task
 from fss_sat.constraints import h2 as h2_module
 from fss_sat.constraints.base import Constraint, ConstraintConfig
@@ -216,7 +217,7 @@ def paint_task() -> Task:
 # ---------------------------------------------------------------- soundness
 
 
-@pytest.mark.parametrize("domain,problem", shipped_problems())
+@pytest.mark.parametrize("domain,problem", loop_problems(shipped_problems()))
 def test_every_reachable_state_satisfies_h2(domain, problem):
     t = task(domain, problem)
     M, how = reachable_or_walk(domain, problem)

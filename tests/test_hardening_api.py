@@ -207,6 +207,7 @@ def test_readme_interface_holds_for_every_sampler(cls):
     assert cls.sample is not __import__("fss_sat.samplers.base", fromlist=["Sampler"]).Sampler.sample
 
 
+@pytest.mark.torch
 def test_neural_sample_and_pipeline_missing_prior():
     pytest.importorskip("torch")
     from conftest import space

@@ -24,6 +24,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.install  # builds and pip-installs the package
+
 ROOT = Path(__file__).resolve().parents[1]
 _SKIP_LINKS = ("fss_sat", "__editable__", "_fss_sat", "__pycache__")  # the outer install of fss_sat
 _IGNORED = shutil.ignore_patterns(".git", ".venv", ".ci-venv", "build", "dist", "*.egg-info", "__pycache__",
@@ -116,11 +118,13 @@ def _ok(r: subprocess.CompletedProcess) -> str:
     return r.stdout
 
 
+@pytest.mark.slow
 def test_fresh_venv_sees_no_fss_sat_before_install(venv):
     assert not venv.importable_before  # the outer editable install is not visible
     assert _ok(venv.py("import numpy, pddl, pysat, ortools; print('deps ok')")).strip() == "deps ok"
 
 
+@pytest.mark.slow
 def test_installed_package_lives_in_the_new_venv(venv):
     out = _ok(venv.py(
         "import fss_sat, fss_sat.shipped as s; print(fss_sat.__file__); print(s.domains_root()); print(s.encodings_root())"
@@ -134,11 +138,13 @@ def test_installed_package_lives_in_the_new_venv(venv):
     assert (eroot / "tables" / "p01.wcnf").is_file()
 
 
+@pytest.mark.slow
 def test_demo_runs_from_outside(venv):
     # `fss-sat demo` is being written (issue 12); once it prints, also assert a non-empty stdout.
     assert venv.run("demo").returncode == 0
 
 
+@pytest.mark.slow
 def test_features_by_name_match_in_process(venv):
     from fss_sat import load_task
 
@@ -146,6 +152,7 @@ def test_features_by_name_match_in_process(venv):
     assert out.splitlines() == [str(f) for f in load_task("tables", "p01").features]
 
 
+@pytest.mark.slow
 def test_domains_lists_what_ships(venv):
     from fss_sat.shipped import list_domains
 
@@ -154,6 +161,7 @@ def test_domains_lists_what_ships(venv):
     assert [(d["name"], d["problems"]) for d in listed] == [(d.name, list(d.problems)) for d in list_domains()]
 
 
+@pytest.mark.slow
 def test_quick_start_with_names(venv):
     code = (
         "from fss_sat import load_task, MaxSatSampler\n"
@@ -179,6 +187,7 @@ def test_problems_write_only_under_out(venv):
     assert after == before
 
 
+@pytest.mark.slow
 def test_zz_uninstall_leaves_nothing(venv):
     # last in this module (pytest keeps file order): the other tests share this install
     _ok(venv.pip("uninstall", "-y", "fss_sat"))
@@ -207,6 +216,7 @@ def dists(tmp_path_factory) -> tuple[list[str], list[str], list[str], str]:
     return sdist, wheel, copied, r.stderr
 
 
+@pytest.mark.slow
 def test_sdist_holds_what_its_tests_need(dists):
     sdist, _, copied, _ = dists
     names = set(sdist)
@@ -219,6 +229,7 @@ def test_sdist_holds_what_its_tests_need(dists):
     assert not [n for n in names if "__pycache__" in n or n.endswith(".pyc")]
 
 
+@pytest.mark.slow
 def test_wheel_holds_package_data_and_every_subpackage(dists):
     _, wheel, copied, _ = dists
     names = set(wheel)
@@ -230,6 +241,7 @@ def test_wheel_holds_package_data_and_every_subpackage(dists):
     assert not [n for n in names if n.startswith(("tests/", "domains/", "encodings/", "benchmarks/"))]
 
 
+@pytest.mark.slow
 def test_build_gives_no_setuptools_warning(dists):
     stderr = dists[3]
     assert "Warning" not in stderr, stderr  # e.g. license-table deprecation, package-data abuse

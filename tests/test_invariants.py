@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import problem_paths, shipped_problems, space, task
+from conftest import loop_problems
 from fss_sat import StateSpace, load_task
 from fss_sat.constraints.base import Constraint
 from fss_sat.constraints.invariants import (
@@ -447,6 +448,7 @@ def _random_task(rng: random.Random, tmp: Path, adl: bool = False):
     return t if t.n_features <= 16 else None
 
 
+@pytest.mark.slow
 def test_random_domains_are_sound(tmp_path):
     rng = random.Random(20090101)
     checked = with_groups = 0
@@ -514,7 +516,8 @@ def _dead(t, bits: np.ndarray) -> set[str]:
     return {t.features[i] for i in np.flatnonzero(~bits.any(axis=0))}
 
 
-@pytest.mark.parametrize("domain,problem", shipped_problems())
+@pytest.mark.oracle
+@pytest.mark.parametrize("domain,problem", loop_problems(shipped_problems()))
 def test_fast_downward_mutex_pairs_are_covered(domain, problem, tmp_path):
     t = task(domain, problem)
     fd = _fd_groups(*problem_paths(domain, problem), tmp_path)
@@ -523,6 +526,8 @@ def test_fast_downward_mutex_pairs_are_covered(domain, problem, tmp_path):
     assert _uncovered(t, fd, dead) == []
 
 
+@pytest.mark.slow
+@pytest.mark.oracle
 def test_fast_downward_pairs_on_random_domains(tmp_path):
     rng = random.Random(7)
     checked = 0
@@ -537,6 +542,7 @@ def test_fast_downward_pairs_on_random_domains(tmp_path):
         assert missed == [], f"{missed}\n{(tmp_path / 'domain.pddl').read_text()}"
 
 
+@pytest.mark.slow
 def test_random_adl_domains_are_sound(tmp_path):
     """Conditional and quantified effects: BFS finds no violated group, and some groups are
     over predicates that conditional effects add (so they are analysed, not just rejected)."""
@@ -597,6 +603,7 @@ TOUCH = """(define (domain touch)
 """
 
 
+@pytest.mark.oracle
 def test_parameter_bindings_match_a_naive_oracle(tmp_path):
     """Objects per parameter and never-equal pairs agree with a brute-force computation, and
     relaxed reachability prunes beyond static pruning: `touch(o1,o1)` passes the static checks

@@ -24,6 +24,7 @@ import pytest
 from pysat.solvers import Solver
 
 from conftest import ROOT
+from conftest import slow_unless
 from fss_sat import StateSpace, load_task
 from fss_sat.constraints.invariants import invariant_constraints, synthesize
 from fss_sat.constraints.static import static_constraints
@@ -54,7 +55,8 @@ def test_every_reachable_state_satisfies_every_group(domain, problem):
     assert _violations(t, bits, groups) == []
 
 
-@pytest.mark.parametrize("domain,problem", PROBLEMS)
+@pytest.mark.oracle
+@pytest.mark.parametrize("domain,problem", slow_unless(PROBLEMS, [("sokoban", "p01"), ("cart", "p01")]))
 def test_fast_downward_mutex_pairs_are_implied_by_invariants_alone(domain, problem, tmp_path):
     """Every pair FD declares mutex is unsatisfiable under the static and invariant
     constraints only (the BFS co-occurrence rule would cover anything on small problems)."""

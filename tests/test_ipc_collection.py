@@ -28,6 +28,7 @@ from pysat.solvers import Solver
 
 import fd_oracle
 from conftest import DATA
+from conftest import slow_unless
 
 IPC = DATA / "ipc"
 MAX_STATES = 50_000
@@ -44,6 +45,9 @@ def collection() -> list[tuple[str, str]]:
 
 CASES = collection()
 IDS = [f"{d}/{p}" for d, p in CASES]
+# the edit loop (`-m "not slow"`) runs these six; the full suite every problem
+LOOP_CASES = slow_unless(CASES, [("blocks-derived", "p01"), ("briefcase", "p01"), ("lenient-flags", "p01"),
+                                 ("lights-exists", "p01"), ("miconic-adl", "p01"), ("sections-order", "p01")])
 
 
 def paths(domain: str, problem: str) -> tuple[Path, Path]:
@@ -103,7 +107,8 @@ def test_the_collection_is_broad():
     assert any(k["undeclared"] for k in kinds.values()), "no domain with missing requirement flags"
 
 
-@pytest.mark.parametrize("domain,problem", CASES, ids=IDS)
+@pytest.mark.oracle
+@pytest.mark.parametrize("domain,problem", LOOP_CASES, ids=IDS)
 def test_fast_downward_accepts_the_files(domain, problem):
     s = sas(domain, problem)
     assert not s.trivial, f"FD simplified {domain}/{problem} to a trivial task:\n{s.stdout[-800:]}"
@@ -114,14 +119,14 @@ def test_fast_downward_accepts_the_files(domain, problem):
 # ---------------------------------------------------------------- fss_sat against the oracles
 
 
-@pytest.mark.parametrize("domain,problem", CASES, ids=IDS)
+@pytest.mark.parametrize("domain,problem", LOOP_CASES, ids=IDS)
 def test_load_task_loads(domain, problem):
     t = task(domain, problem)
     assert t.n_features > 0 and len(t.actions) > 0
     assert t.domain_path.endswith("domain.pddl") and t.problem_path.endswith(f"{problem}.pddl")
 
 
-@pytest.mark.parametrize("domain,problem", CASES, ids=IDS)
+@pytest.mark.parametrize("domain,problem", LOOP_CASES, ids=IDS)
 def test_every_reachable_state_satisfies_the_hard_clauses(domain, problem):
     t = task(domain, problem)
     enc = default_encoding(domain, problem)
@@ -137,7 +142,8 @@ def test_every_reachable_state_satisfies_the_hard_clauses(domain, problem):
             assert c.holds(true), (c.rule, c.source, sorted(true))
 
 
-@pytest.mark.parametrize("domain,problem", CASES, ids=IDS)
+@pytest.mark.oracle
+@pytest.mark.parametrize("domain,problem", LOOP_CASES, ids=IDS)
 def test_fast_downward_mutex_pairs_are_unsatisfiable_under_ours(domain, problem):
     t = task(domain, problem)
     enc = default_encoding(domain, problem)
@@ -147,7 +153,8 @@ def test_fast_downward_mutex_pairs_are_unsatisfiable_under_ours(domain, problem)
     assert not missed, f"{len(missed)} of {len(pairs)} FD mutex pairs are jointly satisfiable, e.g. {missed[:5]}"
 
 
-@pytest.mark.parametrize("domain,problem", CASES, ids=IDS)
+@pytest.mark.oracle
+@pytest.mark.parametrize("domain,problem", LOOP_CASES, ids=IDS)
 def test_bfs_equals_fast_downward_sas_bfs(domain, problem):
     s = sas(domain, problem)
     theirs = sas_states(domain, problem)
@@ -176,7 +183,7 @@ def model_count(enc, at_least: int) -> tuple[int, bool]:
         return n, not capped
 
 
-@pytest.mark.parametrize("domain,problem", CASES, ids=IDS)
+@pytest.mark.parametrize("domain,problem", LOOP_CASES, ids=IDS)
 def test_model_count_of_the_lifted_rules_is_reported(domain, problem, record_property):
     from fss_sat.encode import compile_task
 

@@ -37,6 +37,7 @@ from pysat.solvers import Solver
 
 import fd_oracle
 from conftest import DATA
+from conftest import slow_unless
 
 IPC_DEV = DATA / "ipc_dev"
 MANIFEST = IPC_DEV / "MANIFEST.tsv"
@@ -44,7 +45,7 @@ MANIFEST = IPC_DEV / "MANIFEST.tsv"
 # random walks of FD's SAS+ task per problem (test c): a few seconds at most on the largest
 N_WALKS, WALK_LENGTH, SEED = 20, 50, 0
 
-pytestmark = [pytest.mark.ipc, pytest.mark.slow]
+pytestmark = pytest.mark.ipc  # and `slow`: every per-problem case but the two of LOOP_CASES
 
 
 def manifest() -> list[tuple[str, str, str]]:
@@ -56,6 +57,8 @@ def manifest() -> list[tuple[str, str, str]]:
 ROWS = manifest()
 CASES = [(d, p) for d, p, _ in ROWS]
 IDS = [f"{d}/{Path(p).stem}" for d, p in CASES]
+# the edit loop (`-m "not slow"`) runs two small problems (STRIPS, ADL); the full suite all 63
+LOOP_CASES = slow_unless(CASES, [("gripper", "prob01.pddl"), ("nurikabe-opt18-adl", "p01.pddl")])
 _DOMAIN = {(d, p): dom for d, p, dom in ROWS}
 
 
@@ -67,10 +70,42 @@ _WORK = Path(tempfile.mkdtemp(prefix="fss-ipc-dev-fd-"))  # FD's SAS+ files, rem
 atexit.register(shutil.rmtree, _WORK, ignore_errors=True)
 
 
+def _translate(d: str, problem: str) -> fd_oracle.SasTask:
+    return fd_oracle.translate(*paths(d, problem), _WORK / d / Path(problem).stem)
+
+
+_AHEAD: dict = {}  # (dir, problem) -> Future of `_translate`, filled by `translate_ahead`
+
+
+def translate_ahead(cases) -> None:
+    """Start FD's translations of `cases`, in order, one at a time on a background thread (the
+    translator runs in its own process): tests/conftest.py calls this once the session is
+    collected, so on a machine with a free core the translations run while the tests before
+    this module do. `sas` waits for its case's translation; an error is raised in that test."""
+    import threading
+    from concurrent.futures import Future
+
+    todo = [c for c in dict.fromkeys(cases) if c not in _AHEAD]
+    _AHEAD.update((c, Future()) for c in todo)
+
+    def work() -> None:
+        for c in todo:
+            fut = _AHEAD[c]
+            if fut.set_running_or_notify_cancel():
+                try:
+                    fut.set_result(_translate(*c))
+                except BaseException as e:  # noqa: BLE001  (re-raised by `sas` in the test that needs it)
+                    fut.set_exception(e)
+
+    if todo:
+        threading.Thread(target=work, name="fd-translate-ahead", daemon=True).start()
+
+
 @functools.cache
 def sas(d: str, problem: str) -> fd_oracle.SasTask:
     """FD's SAS+ task, every variable kept (`--keep-unimportant-variables`)."""
-    return fd_oracle.translate(*paths(d, problem), _WORK / d / Path(problem).stem)
+    ahead = _AHEAD.get((d, problem))
+    return ahead.result() if ahead is not None else _translate(d, problem)
 
 
 @functools.cache
@@ -113,7 +148,7 @@ def test_the_manifest_names_existing_files():
 
 
 @pytest.mark.oracle
-@pytest.mark.parametrize("d,problem", CASES, ids=IDS)
+@pytest.mark.parametrize("d,problem", LOOP_CASES, ids=IDS)
 def test_fast_downward_translates(d, problem):
     s = sas(d, problem)
     assert not s.trivial, f"FD simplified {d}/{problem} to a trivial task:\n{s.stdout[-800:]}"
@@ -123,7 +158,7 @@ def test_fast_downward_translates(d, problem):
 # ---------------------------------------------------------------- a. loads and compiles
 
 
-@pytest.mark.parametrize("d,problem", CASES, ids=IDS)
+@pytest.mark.parametrize("d,problem", LOOP_CASES, ids=IDS)
 def test_loads_and_compiles(d, problem):
     t = task(d, problem)
     assert t.n_features > 0 and len(t.actions) > 0, (t.n_features, len(t.actions))
@@ -135,7 +170,7 @@ def test_loads_and_compiles(d, problem):
 
 
 @pytest.mark.oracle
-@pytest.mark.parametrize("d,problem", CASES, ids=IDS)
+@pytest.mark.parametrize("d,problem", LOOP_CASES, ids=IDS)
 def test_fast_downward_mutex_pairs_are_unsatisfiable(d, problem):
     t = task(d, problem)
     enc = encoding(d, problem)
@@ -149,7 +184,7 @@ def test_fast_downward_mutex_pairs_are_unsatisfiable(d, problem):
 
 
 @pytest.mark.oracle
-@pytest.mark.parametrize("d,problem", CASES, ids=IDS)
+@pytest.mark.parametrize("d,problem", LOOP_CASES, ids=IDS)
 def test_states_of_fast_downward_random_walks_satisfy_the_hard_clauses(d, problem):
     t = task(d, problem)
     enc = encoding(d, problem)
@@ -175,7 +210,7 @@ def test_states_of_fast_downward_random_walks_satisfy_the_hard_clauses(d, proble
 
 
 @pytest.mark.oracle
-@pytest.mark.parametrize("d,problem", CASES, ids=IDS)
+@pytest.mark.parametrize("d,problem", LOOP_CASES, ids=IDS)
 def test_action_costs_equal_fast_downward_operator_costs(d, problem):
     t = task(d, problem)
     s = sas(d, problem)

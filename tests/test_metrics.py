@@ -58,6 +58,7 @@ def test_ll_gap_by_hand():
         M.ll_gap(P, np.array([[1, 0]], dtype=bool), np.zeros(3))
 
 
+@pytest.mark.oracle
 def test_optimal_log_likelihood_is_the_best_reachable_state():
     t, sp = task("tables", "p01"), space("tables", "p01")
     P = np.random.default_rng(0).random((6, t.n_features))

@@ -15,6 +15,8 @@ from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.samplers import GreedyCoocSampler, MaxSatSampler, NotFittedError
 from fss_sat.samplers.neural import ConstrainedLogLikelihood, NeuralSampler, Pipeline
 
+pytestmark = pytest.mark.torch
+
 BIAS_SEED = 99
 
 
@@ -68,6 +70,7 @@ def test_training_is_seeded_and_save_load_roundtrips(trained, tmp_path):
         NeuralSampler.load(task("tables", "p01"), path)
 
 
+@pytest.mark.oracle
 @pytest.mark.parametrize("domain,problem", [("tables", "p01"), ("gripper", "p01"), ("blocksworld", "p03")])
 def test_constrained_log_likelihood_equals_brute_force(domain, problem):
     t = task(domain, problem)

@@ -149,3 +149,22 @@ def test_torch_hint_names_the_extra_not_a_checkout(monkeypatch):
     msg = str(exc.value)
     assert "pip install 'fss_sat[torch]'" in msg
     assert "-e" not in msg.split() and ".[torch]" not in msg.replace("fss_sat[torch]", "")
+
+
+def test_the_top_level_surface_is_small_and_every_name_resolves():
+    """`fss_sat.__all__` holds at most 20 names, each importable; the rest live in their rooms."""
+    import importlib
+
+    import fss_sat
+
+    assert len(fss_sat.__all__) <= 20 and fss_sat.__all__ == sorted(fss_sat.__all__, key=str)
+    for name in fss_sat.__all__:
+        assert getattr(fss_sat, name) is not None
+    for room, name in [("fss_sat.constraints", "Constraint"), ("fss_sat.encode", "Encoding"),
+                       ("fss_sat.compiled", "compile_circuit"), ("fss_sat.debug", "Explanation"),
+                       ("fss_sat.errors", "PddlError"), ("fss_sat.features", "parse_atom"),
+                       ("fss_sat.statespace", "StateSpaceConfig"), ("fss_sat.temporal", "TransitionModel"),
+                       ("fss_sat.planning", "Planner")]:
+        assert hasattr(importlib.import_module(room), name), (room, name)
+    with pytest.raises(AttributeError, match="no attribute 'PddlError'"):
+        fss_sat.PddlError  # noqa: B018 - moved to fss_sat.errors

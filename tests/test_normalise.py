@@ -6,6 +6,8 @@ from __future__ import annotations
 import pickle
 import random
 
+import pytest
+
 from fss_sat.domain import load_task
 from fss_sat.domain.model import LiftedAtom, LiftedLiteral
 from fss_sat.domain.normalise import _absorb, _product
@@ -78,6 +80,7 @@ def test_a_goal_over_derived_atoms_is_grounded_on_first_use_and_survives_picklin
     assert not task.goal_satisfied({"on(a)": True, "on(b)": False})
 
 
+@pytest.mark.oracle
 def test_a_goal_kept_as_a_conjunction_of_disjunctions_means_its_normal_form():
     """`Goal.from_factors` (used where the product would pass `dnf.LIMIT`) holds in exactly the
     states where the multiplied-out DNF (`Goal.from_dnf`) holds, on every state of 6 features."""

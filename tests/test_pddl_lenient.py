@@ -21,7 +21,9 @@ import numpy as np
 import pytest
 
 from conftest import DATA, problem_paths, run_cli
-from fss_sat import PddlError, StateSpace, load_task
+from conftest import slow_unless
+from fss_sat import StateSpace, load_task
+from fss_sat.errors import PddlError
 from fss_sat.errors import GroundingError, PddlWarning
 
 LENIENT = DATA / "lenient"
@@ -204,7 +206,9 @@ CLAIMS = [
 ]
 
 
-@pytest.mark.parametrize("domain,problem,fd,up", CLAIMS, ids=[f"{Path(str(c[0])).stem}+{Path(str(c[1])).stem}" for c in CLAIMS])
+@pytest.mark.planner
+@pytest.mark.oracle
+@pytest.mark.parametrize("domain,problem,fd,up", slow_unless(CLAIMS, [CLAIMS[0], CLAIMS[4]]), ids=[f"{Path(str(c[0])).stem}+{Path(str(c[1])).stem}" for c in CLAIMS])
 def test_fast_downward_and_unified_planning_read_the_files_as_claimed(tmp_path, domain, problem, fd, up):
     problem = _materialise(tmp_path, problem)
     assert _fast_downward_accepts(domain, problem, tmp_path) == fd
@@ -322,6 +326,7 @@ TYPED_PROBLEM = ("(define (problem p) (:domain d) (:objects s1 - storearea t1 - 
                  " (:init (at s1)) (:goal (on c1 s1)))")
 
 
+@pytest.mark.oracle
 def test_a_type_declared_twice_takes_the_most_specific_parent_as_fast_downward_does(tmp_path):
     with pytest.warns(PddlWarning) as record:
         task = load_task(_typed(STORAGE_TYPES), TYPED_PROBLEM)

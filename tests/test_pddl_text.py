@@ -15,7 +15,9 @@ import numpy as np
 import pytest
 
 from conftest import problem_paths, shipped_problems, space, task
-from fss_sat import InputError, PddlError, load_task
+from conftest import loop_problems, slow_unless
+from fss_sat import InputError, load_task
+from fss_sat.errors import PddlError
 from fss_sat.errors import GroundingError
 
 
@@ -30,7 +32,7 @@ def _same_task(a, b) -> None:
     assert a.goal == b.goal
 
 
-@pytest.mark.parametrize("domain,problem", shipped_problems())
+@pytest.mark.parametrize("domain,problem", loop_problems(shipped_problems()))
 def test_text_loads_exactly_like_the_file(domain, problem):
     dpath, ppath = problem_paths(domain, problem)
     from_text = load_task(Path(dpath).read_text(), Path(ppath).read_text())
@@ -70,7 +72,8 @@ def _outside_init(text: str) -> str:
     return re.sub(r"\(:init.*?\n  \)", "(:init)", text, count=1, flags=re.S)
 
 
-@pytest.mark.parametrize("domain,problem", [("hanoi", "p03"), ("tables", "p02"), ("blocksworld", "p03"), ("gripper", "p01")])
+@pytest.mark.parametrize("domain,problem", slow_unless([("hanoi", "p03"), ("tables", "p02"), ("blocksworld", "p03"), ("gripper", "p01")],
+                                                     [("hanoi", "p03"), ("tables", "p02")]))
 def test_with_init_round_trips_every_reachable_state(domain, problem):
     t = task(domain, problem)
     M = space(domain, problem).bit_matrix()
@@ -165,6 +168,7 @@ def test_static_goal_literals_are_decided_at_load():
     assert t.goal_satisfied({"on(a)": True})
 
 
+@pytest.mark.slow
 def test_sample_pddl_out_writes_one_planner_ready_problem_per_frame(tmp):
     from conftest import run_cli
     from fss_sat.io import read_states, write_probabilities

@@ -84,6 +84,8 @@ def _runs_to_goal(t, bits, plan) -> bool:
     return t.goal_satisfied(cur)
 
 
+@pytest.mark.planner
+@pytest.mark.slow
 def test_bench_rows_carry_plan_success_when_asked():
     cfg = BenchConfig(
         problems=resolve_problems([], ["tables/p01"], DOMAINS),

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, space, task
+from conftest import slow_unless
 from fss_sat.errors import InputError
 from fss_sat.planning import Planner, execute, plan, plan_success
 
@@ -55,7 +56,7 @@ def states_of(d, p, k, seed):
     return m[np.random.default_rng(seed).choice(len(m), size=min(k, len(m)), replace=False)]
 
 
-@pytest.mark.parametrize("d,p", INIT_CASES)
+@pytest.mark.parametrize("d,p", slow_unless(INIT_CASES, [("blocksworld", "p04"), ("tables", "p01")]))
 def test_plan_from_init_reaches_goal(planner, d, p):
     t = task(d, p)
     out = planner.plan_state(t, t.init_bits())
@@ -66,7 +67,8 @@ def test_plan_from_init_reaches_goal(planner, d, p):
     assert validator_says(t, t.init_bits(), out.plan)
 
 
-@pytest.mark.parametrize("d,p", [("tables", "p02"), ("hanoi", "p03"), ("containers", "p04"), ("gripper", "p02")])
+@pytest.mark.parametrize("d,p", slow_unless([("tables", "p02"), ("hanoi", "p03"), ("containers", "p04"), ("gripper", "p02")],
+                                             [("tables", "p02")]))
 def test_plan_from_reachable_state_and_cross_check(planner, d, p):
     t = task(d, p)
     states = states_of(d, p, 3, seed=1)
@@ -103,6 +105,7 @@ def test_goal_already_holds_gives_empty_plan(planner):
     assert execute(t, goal_state, ()) and not execute(t, t.init_bits(), ())
 
 
+@pytest.mark.slow
 def test_execute_rejects_bad_steps_and_input():
     t = task("tables", "p01")
     init = t.init_bits()
@@ -125,6 +128,7 @@ def test_execute_rejects_bad_steps_and_input():
         execute(t, {"robot-gripper-empty()": True}, good)
 
 
+@pytest.mark.slow
 def test_timeout_kills_worker_and_next_call_works():
     hard = task("blocksworld", "p08")  # about 0.3 s: Fast Downward's start-up alone passes 0.05 s
     easy = task("tables", "p01")
@@ -170,6 +174,7 @@ LIGHTS_P = """(define (problem two) (:domain lights) (:objects l1 l2 l3 - light)
 """
 
 
+@pytest.mark.slow
 def test_negative_preconditions_and_goals(planner, tmp_path):
     from fss_sat import load_task
 
@@ -184,6 +189,7 @@ def test_negative_preconditions_and_goals(planner, tmp_path):
     assert out.status == "unsolvable" and out.engine.startswith("fast-downward") and out.message
 
 
+@pytest.mark.slow
 def test_deterministic_and_cached(planner):
     t = task("gripper", "p03")
     s = states_of("gripper", "p03", 1, seed=3)[0]
@@ -206,6 +212,7 @@ def test_bad_arguments(planner):
     assert planner.plan_state(t, t.init_bits()).found  # the worker survived
 
 
+@pytest.mark.slow
 def test_import_is_cheap_and_exit_is_clean():
     code = (
         "import sys, fss_sat.planning as fp\n"
@@ -330,6 +337,7 @@ def _with_goal(t, tmp, rng):
     return load_task(tmp / "domain.pddl", tmp / "goal.pddl")
 
 
+@pytest.mark.slow
 @pytest.mark.oracle
 @pytest.mark.parametrize("adl", [False, True], ids=["strips", "adl"])
 def test_random_tasks_plan_exactly_when_a_goal_is_reachable(planner, tmp_path, adl):
@@ -372,6 +380,7 @@ ROADS = """(define (domain roads)
 """
 
 
+@pytest.mark.slow
 @pytest.mark.oracle
 def test_optimal_plans_cost_what_uniform_cost_search_finds(planner, tmp_path):
     import random
@@ -414,6 +423,7 @@ FLIP = """(define (domain flip)
 """
 
 
+@pytest.mark.slow
 def test_an_action_that_adds_and_deletes_an_atom_and_one_that_never_applies(planner, tmp_path):
     """The add wins (as in fss_sat, Fast Downward and UP's validator); an action whose
     precondition contradicts itself is dropped rather than passed to the engine."""
@@ -477,6 +487,7 @@ def test_a_goal_that_is_statically_false_is_unsolvable_without_an_engine(planner
     assert "false in every state" in out.message
 
 
+@pytest.mark.slow
 def test_pyperplan_fallback_plans_strips_and_says_what_it_cannot(tmp_path):
     from fss_sat import load_task
 
@@ -494,6 +505,7 @@ def test_pyperplan_fallback_plans_strips_and_says_what_it_cannot(tmp_path):
         assert no.status == "unsupported" and "conditional effects" in no.message and "up-fast-downward" in no.message
 
 
+@pytest.mark.slow
 @pytest.mark.ipc
 def test_a_goal_whose_normal_form_is_too_large_is_planned_as_a_conjunction(planner):
     """optical-telegraphs p01: four derived `blocked` atoms of 48 cases each (48^4 in normal
@@ -549,6 +561,7 @@ def _group_members(pgid: int) -> list[int]:
     return found
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_no_engine_process_outlives_a_timeout(tmp_path):
     """Both timeout paths leave no search running: the engine's own limit, and the caller
@@ -576,6 +589,7 @@ def test_no_engine_process_outlives_a_timeout(tmp_path):
         assert _group_members(pgid) == []
 
 
+@pytest.mark.slow
 def test_an_action_with_hundreds_of_conditional_effects_is_planned(tmp_path):
     """Regression (IPC rubiks-cube): Fast Downward's invariant synthesis on a ground action with
     thousands of conditional effects ran past the time limit; past
@@ -602,6 +616,7 @@ def test_an_action_with_hundreds_of_conditional_effects_is_planned(tmp_path):
     assert out.status == "found" and out.plan == ("rot()", "rot()") and execute(t, t.init_bits(), out.plan)
 
 
+@pytest.mark.slow
 @pytest.mark.oracle
 @pytest.mark.parametrize("adl", [False, True], ids=["strips", "adl"])
 def test_the_sas_path_plans_exactly_when_a_goal_is_reachable(tmp_path, adl):

@@ -25,6 +25,9 @@ from fss_sat.samplers import (
     CompiledSampler, ExactSampler, GreedyCoocSampler, MaxSatSampler, Sampler, ThresholdSampler,
 )
 
+# s3e and the offline VLM's images (Pillow) at import: every test here needs both
+pytestmark = [pytest.mark.s3e, pytest.mark.vision]
+
 PROBLEMS = [("tables", "p01"), ("blocksworld", "p03"), ("hanoi", "p03")]
 
 
@@ -106,6 +109,7 @@ def up_values(up_state, up_problem, state):
     return {k: up_state.get_value(ground_predicate_str_to_fnode(up_problem, k)).bool_constant_value() for k in state}
 
 
+@pytest.mark.planner
 def test_to_up_state_holds_the_state_and_the_statics():
     est, _ = s3e_for("hanoi", "p03", k=1, noise=2.0)
     ce = ConstrainedEstimator(est)
@@ -325,6 +329,8 @@ def test_clear_errors_for_what_cannot_be_wrapped():
 
 
 # ------------------------------------------------------------------------- estimate in, plan out
+@pytest.mark.slow
+@pytest.mark.planner
 @pytest.mark.parametrize("domain,problem", [("tables", "p02"), ("hanoi", "p03")])
 def test_s3e_state_in_plan_out_valid_from_the_true_state(domain, problem):
     from test_planning import validator_says

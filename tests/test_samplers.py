@@ -10,6 +10,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from conftest import SMALL, space, task
+from conftest import loop_problems
 from fss_sat import InputError
 from fss_sat.adapters import ConstrainedEstimator
 from fss_sat.samplers import ExactSampler, GreedyCoocSampler, MaxSatSampler, ThresholdSampler, log_likelihood
@@ -36,9 +37,10 @@ def exact_for(domain, problem):
     return _exact[domain, problem]
 
 
+@pytest.mark.oracle
 @pytest.mark.parametrize("portfolio", [False, True])
 @pytest.mark.parametrize("backend", ["rc2", "cpsat"])
-@pytest.mark.parametrize("domain,problem", ORACLE)
+@pytest.mark.parametrize("domain,problem", loop_problems(ORACLE))
 def test_maxsat_matches_enumeration(domain, problem, backend, portfolio):
     t = task(domain, problem)
     P = make_frames(domain, problem, 200, seed=hash((domain, problem)) % 1000)
@@ -55,6 +57,7 @@ def test_maxsat_matches_enumeration(domain, problem, backend, portfolio):
 TINY = [("tables", "p01"), ("gripper", "p01"), ("blocksworld", "p03"), ("containers", "p03"), ("realrobot", "p01")]
 
 
+@pytest.mark.oracle
 @pytest.mark.parametrize("domain,problem", TINY)
 def test_exact_sampler_equals_brute_force(domain, problem):
     """MAP and marginals by looping over all 2^F assignments, keeping the reachable ones."""
@@ -99,6 +102,7 @@ def test_threshold_shift_is_a_prior_bias():
         assert np.array_equal(m.predict(P), ex.predict(P))
 
 
+@pytest.mark.oracle
 def test_maxsat_marginals_are_exact_when_enumerable():
     t = task("gripper", "p01")
     P = make_frames("gripper", "p01", 10, seed=5)

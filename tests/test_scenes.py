@@ -12,6 +12,7 @@ import pytest
 from PIL import Image
 
 from conftest import problem_paths, run_cli, task
+from conftest import slow_unless
 from fss_sat.errors import InputError
 from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.problems import generated_task
@@ -44,7 +45,7 @@ def test_rendering_is_byte_identical_per_seed(instruct):
     assert alone.tobytes() == a[5].tobytes()
 
 
-@pytest.mark.parametrize("domain,problem", PROBLEMS)
+@pytest.mark.parametrize("domain,problem", slow_unless(PROBLEMS, [("blocksworld", "p05")]))
 @pytest.mark.parametrize("instruct", [True, False])
 def test_clean_renderings_are_read_right(domain, problem, instruct):
     t, S = walk(domain, problem)
@@ -54,6 +55,7 @@ def test_clean_renderings_are_read_right(domain, problem, instruct):
     assert ((P > 0.5) == S).mean() >= 0.99
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("domain,problem", PROBLEMS)
 def test_camera_effects_give_errors_in_the_documented_band(domain, problem):
     t, S = walk(domain, problem, 300)
@@ -64,6 +66,7 @@ def test_camera_effects_give_errors_in_the_documented_band(domain, problem):
         assert CAMERA_BAND[0] <= err <= CAMERA_BAND[1], (instruct, err)
 
 
+@pytest.mark.slow
 def test_the_grasp_is_ambiguous_only_without_instruct():
     """`vision` hangs a held item just above a support; its on-support atoms are then less sure."""
     t, S = walk("tables", "p03", 300)
@@ -116,6 +119,8 @@ def test_layout_specs():
     assert ((est.estimate_probabilities(render_states(g, est.layout, S)) > 0.5) == S).mean() >= 0.99
 
 
+@pytest.mark.s3e
+@pytest.mark.vision
 def test_s3e_backend_returns_the_direct_probabilities():
     from s3e import SemanticStateEstimator
 
@@ -132,6 +137,7 @@ def test_s3e_backend_returns_the_direct_probabilities():
         assert max(abs(got[a] - want[a]) for a in want) < 1e-12
 
 
+@pytest.mark.vision
 def test_render_cli_writes_pngs(tmp):
     t, S = walk("tables", "p01", 4)
     states = tmp / "s.csv"
@@ -175,6 +181,7 @@ KITCHEN_P = """(define (problem k) (:domain kitchen) (:objects cup pan jar bowl 
   (:init (at cup top) (at pan middle) (at jar bottom) (at bowl bottom) (hand-free)) (:goal (and (at cup bottom))))"""
 
 
+@pytest.mark.slow
 def test_a_domain_nobody_here_wrote_renders_from_a_spec():
     from fss_sat import load_task
 

@@ -24,6 +24,7 @@ def _brute(hard, soft, n):
     return best
 
 
+@pytest.mark.oracle
 @pytest.mark.parametrize("backend", ["rc2", "cpsat"])
 def test_optimum_matches_brute_force(backend):
     res = solve_problem(MaxSatProblem.build(HARD, SOFT, n_vars=4), backend)

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from conftest import space, task
-from fss_sat import StateSpace, StateSpaceError
+from fss_sat import StateSpace
+from fss_sat.errors import StateSpaceError
 
 
 def a000262(n: int) -> int:

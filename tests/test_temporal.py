@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import problem_paths, run_cli, space, task
+from conftest import slow_unless
 from fss_sat.errors import InputError
 from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.io import read_states, write_probabilities
@@ -90,10 +91,11 @@ def exact(domain, problem, model, **kw):
 # ---------------------------------------------------------------- exact Viterbi vs brute force
 
 
-@pytest.mark.parametrize("objective", ["explanation", "states"])
-@pytest.mark.parametrize("known", [True, False])
+@pytest.mark.oracle
+@pytest.mark.parametrize("objective", slow_unless(["explanation", "states"], ["explanation"]))
+@pytest.mark.parametrize("known", slow_unless([True, False], [True]))
 @pytest.mark.parametrize("mname", list(MODELS))
-@pytest.mark.parametrize("domain,problem,n", [("tables", "p01", 4), ("gripper", "p01", 4)])
+@pytest.mark.parametrize("domain,problem,n", slow_unless([("tables", "p01", 4), ("gripper", "p01", 4)], [("gripper", "p01", 4)]))
 def test_exact_viterbi_equals_brute_force(domain, problem, n, mname, known, objective):
     model = MODELS[mname]
     for seed in range(2):
@@ -107,6 +109,7 @@ def test_exact_viterbi_equals_brute_force(domain, problem, n, mname, known, obje
         assert s.log_score(P, acts, X) == pytest.approx(best, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_transition_log_prob_matches_reference():
     t = task("gripper", "p01")  # gripper has actions that leave some states unchanged
     X = space("gripper", "p01").bit_matrix()
@@ -126,8 +129,8 @@ def test_transition_log_prob_matches_reference():
 # ---------------------------------------------------------------- filtering
 
 
-@pytest.mark.parametrize("known", [True, False])
-@pytest.mark.parametrize("mname", ["no-reset", "reset", "forbid"])
+@pytest.mark.parametrize("known", slow_unless([True, False], [True]))
+@pytest.mark.parametrize("mname", slow_unless(["no-reset", "reset", "forbid"], ["forbid"]))
 def test_filtering_matches_dense_forward(mname, known):
     model = MODELS[mname]
     t, walk, P = case("tables", "p01", 6, seed=3)
@@ -152,8 +155,9 @@ def test_filtering_matches_dense_forward(mname, known):
     np.testing.assert_allclose(M[0], ExactSampler(t).fit(space=s.space_).predict_proba(P[:1])[0], atol=1e-12)
 
 
-@pytest.mark.parametrize("known", [True, False])
-@pytest.mark.parametrize("mname", ["no-reset", "reset"])
+@pytest.mark.oracle
+@pytest.mark.parametrize("known", slow_unless([True, False], [True]))
+@pytest.mark.parametrize("mname", slow_unless(["no-reset", "reset"], ["reset"]))
 def test_smoothing_matches_brute_force(mname, known):
     """P(x_t | psi_1..T) by summing exp(score) over all S^T sequences (events summed)."""
     model = MODELS[mname]
@@ -182,9 +186,10 @@ def test_smoothing_matches_brute_force(mname, known):
 
 
 @pytest.mark.parametrize("backend", ["cpsat", "rc2"])
-@pytest.mark.parametrize("known", [True, False])
+@pytest.mark.parametrize("known", slow_unless([True, False], [True]))
 @pytest.mark.parametrize("mname", list(MODELS))
-@pytest.mark.parametrize("domain,problem", [("tables", "p01"), ("blocksworld", "p03"), ("gripper", "p01")])
+@pytest.mark.parametrize("domain,problem", slow_unless([("tables", "p01"), ("blocksworld", "p03"), ("gripper", "p01")],
+                                                     [("tables", "p01"), ("gripper", "p01")]))
 def test_maxsat_full_window_equals_exact_viterbi(domain, problem, mname, known, backend):
     model = MODELS[mname]
     n = 5
@@ -215,7 +220,7 @@ def jump_case(domain, problem, n, seed):
 @pytest.mark.parametrize("backend", ["cpsat", "rc2"])
 @pytest.mark.parametrize("known", [True, False])
 @pytest.mark.parametrize("mname", ["reset", "forbid"])
-@pytest.mark.parametrize("domain,problem", [("tables", "p01"), ("blocksworld", "p03")])
+@pytest.mark.parametrize("domain,problem", slow_unless([("tables", "p01"), ("blocksworld", "p03")], [("tables", "p01")]))
 def test_maxsat_equals_exact_when_the_world_jumps(domain, problem, mname, known, backend):
     model = MODELS[mname]
     n = 6
@@ -530,7 +535,7 @@ ADL_MODELS = {  # no reset: the window's valid states (hard clauses) may exceed 
 }
 
 
-@pytest.mark.parametrize("known", [True, False])
+@pytest.mark.parametrize("known", slow_unless([True, False], [True]))
 @pytest.mark.parametrize("mname", list(ADL_MODELS))
 @pytest.mark.parametrize("name", ["elevator", "rooms", "briefcase"])  # cond + copies, copies, cond
 def test_maxsat_window_equals_exact_viterbi_on_adl(name, mname, known):

@@ -40,9 +40,9 @@ def _derived_table(task: Task) -> dict[str, Any]:
 
     from fss_sat.domain.derived import DerivedTable
     from fss_sat.domain.instantiate import Grounder
-    from fss_sat.domain.stages import lift_domain
     from fss_sat.domain.normalise import Lifter
     from fss_sat.domain.parse import parse
+    from fss_sat.domain.stages import lift_domain
     from fss_sat.domain.tree import names_under
 
     if not task.domain_text:

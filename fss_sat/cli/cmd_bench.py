@@ -66,9 +66,9 @@ def config_from_args(args) -> BenchConfig:
     from fss_sat.constraints.derive import parse_rules
     from fss_sat.evaluation.bench import DEFAULT_SAMPLERS, BenchConfig, default_domains_dir, resolve_problems
     from fss_sat.evaluation.estimators import PRESET_NAMES
-    from fss_sat.evaluation.vision import VISION_PRESETS
     from fss_sat.evaluation.metrics import COMPLETE_RULES
     from fss_sat.evaluation.registry import SamplerSpec
+    from fss_sat.evaluation.vision import VISION_PRESETS
     from fss_sat.samplers.base import check_threshold
 
     frames = args.frames if args.frames is not None else (100 if args.quick else 300)

@@ -6,7 +6,14 @@ import sys
 import time
 from pathlib import Path
 
-from fss_sat.cli.common import add_strict_arg, check_output_dir, check_output_path, print_table, progress_stages, show_progress
+from fss_sat.cli.common import (
+    add_strict_arg,
+    check_output_dir,
+    check_output_path,
+    print_table,
+    progress_stages,
+    show_progress,
+)
 from fss_sat.constraints.base import ConstraintConfig
 from fss_sat.errors import InputError
 
@@ -65,8 +72,8 @@ def _summary(enc, elapsed: float, *, stderr: bool) -> None:
 
 
 def _compile_all(domains: Path, out: Path, rules, cfg) -> int:
-    from fss_sat.encode import compile_task
     from fss_sat.domain import load_task
+    from fss_sat.encode import compile_task
 
     if not domains.is_dir():
         raise InputError(f"{domains}: domains directory not found")

@@ -23,8 +23,8 @@ from typing import TYPE_CHECKING, Any
 
 from fss_sat.compiled.circuit import Circuit, Progress
 from fss_sat.compiled.compile import ORDERS, ROUTES, CompileConfig, compile_circuit, compile_encoding, compile_states
-from fss_sat.compiled.order import auto_order, check_order
 from fss_sat.compiled.counting import count_models, model_outside
+from fss_sat.compiled.order import auto_order, check_order
 from fss_sat.compiled.passes import CompiledCircuit
 
 if TYPE_CHECKING:

@@ -107,7 +107,7 @@ class TorchCircuit:
         fr = torch.arange(n, device=w.device)
         cur = torch.zeros(n, dtype=torch.long, device=w.device)
         X = torch.empty((self.n_features, n), dtype=torch.bool, device=w.device)
-        for i, (f, n_lo, n_hi, width, _, _, _, _, lo_loc, hi_loc) in enumerate(self._levels):
+        for i, (_f, n_lo, n_hi, width, _, _, _, _, lo_loc, hi_loc) in enumerate(self._levels):
             b = n_lo + n_hi
             bit = cur >= n_lo
             if b < width:
@@ -132,7 +132,7 @@ class TorchCircuit:
         cur = torch.zeros(m * int(n), dtype=torch.long, device=w.device)
         X = torch.empty((self.n_features, m * int(n)), dtype=torch.bool, device=w.device)
         zero = torch.zeros((1, m), dtype=w.dtype, device=w.device)
-        for i, (f, n_lo, n_hi, width, _, _, _, _, lo_loc, hi_loc) in enumerate(self._levels):
+        for i, (f, _n_lo, _n_hi, _width, _, _, _, _, lo_loc, hi_loc) in enumerate(self._levels):
             lo_c, hi_c = lo_loc[cur], hi_loc[cur]
             Vn = vals[i + 1] if i + 1 < self.n_features else zero
             p = torch.exp(Vn[hi_c.clamp(min=0), fr] + w[fr, f] - vals[i][cur, fr])

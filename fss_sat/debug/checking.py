@@ -17,7 +17,6 @@ from fss_sat.domain import Task
 from fss_sat.encode import Encoding, encode
 from fss_sat.errors import InputError, SolverError
 
-
 # ---------------------------------------------------------------- check
 
 

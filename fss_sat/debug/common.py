@@ -14,7 +14,6 @@ from fss_sat.domain import Task
 from fss_sat.errors import InputError, StateSpaceError
 from fss_sat.statespace import StateSpace
 
-
 # ---------------------------------------------------------------- helpers
 
 

@@ -12,10 +12,9 @@ from fss_sat.constraints.base import Constraint
 from fss_sat.debug.common import _constraints, _is_feature_name, _space, state_bits, violations
 from fss_sat.debug.reports import CoreItem, Explanation
 from fss_sat.domain import Task
-from fss_sat.features import parse_atom
 from fss_sat.encode import Encoding, encode
 from fss_sat.errors import SolverError
-
+from fss_sat.features import parse_atom
 
 # ---------------------------------------------------------------- explain
 

@@ -367,7 +367,7 @@ def _complete(world: _World, schemas: Sequence[ActionSchema], reached: list[list
     by_name: dict[str, list[int]] = {}
     for i, s in enumerate(schemas):
         by_name.setdefault(s.name, []).append(i)
-    for name, idx in by_name.items():
+    for _name, idx in by_name.items():
         if len(idx) == 1 and not schemas[idx[0]].n_hidden:
             continue
         visible = len(schemas[idx[0]].params) - schemas[idx[0]].n_hidden

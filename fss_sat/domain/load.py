@@ -24,8 +24,8 @@ import time
 from pathlib import Path
 
 from fss_sat.domain import stages
-from fss_sat.domain.task import Task
 from fss_sat.domain.stages import LoadContext, pddl_text
+from fss_sat.domain.task import Task
 
 __all__ = ["load_task", "pddl_text"]
 

@@ -20,17 +20,17 @@ from fss_sat.domain.costs import DomainCosts, ProblemCosts, ground_cost
 from fss_sat.domain.facts import goal_facts, init_facts, static_truth
 from fss_sat.domain.goal import Goal, goal_of
 from fss_sat.domain.ground import relaxed_groundings
-from fss_sat.domain.relaxation import relaxed_prune
 from fss_sat.domain.ground_schemas import ground_actions, objects_of
 from fss_sat.domain.instantiate import Grounder, goal_from
 from fss_sat.domain.lenient import NameMap
 from fss_sat.domain.lift import Axioms, lift_action, lift_derived, lift_goal
 from fss_sat.domain.model import ROOT_TYPE, ActionSchema, GroundAction, PredicateSchema, is_subtype
-from fss_sat.domain.task import Task
 from fss_sat.domain.normalise import Lifter
 from fss_sat.domain.parse import parse as parse_text
 from fss_sat.domain.parse import read_text
 from fss_sat.domain.read_formula import type_union
+from fss_sat.domain.relaxation import relaxed_prune
+from fss_sat.domain.task import Task
 from fss_sat.domain.tree import direct_names, first_position, names_under, span, subtrees
 from fss_sat.domain.validate import validate_domain, warn_negative_init
 from fss_sat.errors import GroundingError, PddlError

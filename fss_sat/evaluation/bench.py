@@ -272,12 +272,12 @@ def _connect(address: str):
 def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: float, planner=None) -> BenchReport:
     import numpy as np
 
+    from fss_sat.domain import load_task
     from fss_sat.evaluation import metrics as M
     from fss_sat.evaluation.batch import SamplerJob, run_many
-    from fss_sat.domain import load_task
     from fss_sat.evaluation.estimators import fraction_false
-    from fss_sat.statespace import StateSpace
     from fss_sat.evaluation.trajectories import random_walk
+    from fss_sat.statespace import StateSpace
 
     results: list[BenchResult] = []
     notes: list[ProblemNote] = []

@@ -95,10 +95,10 @@ def _register_builtin() -> None:
 
 def _register_neural() -> None:
     """Registry entries: nn, nn+greedy, nn+maxsat, nn+exact, and constraint-trained variants."""
-    from fss_sat.samplers.neural import NeuralSampler, Pipeline
     from fss_sat.samplers.exact import ExactSampler
     from fss_sat.samplers.greedy import GreedyCoocSampler
     from fss_sat.samplers.maxsat import MaxSatSampler
+    from fss_sat.samplers.neural import NeuralSampler, Pipeline
 
     def need(d):
         if d.states is None or d.probs is None:

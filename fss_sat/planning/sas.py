@@ -18,7 +18,7 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 from itertools import product
 
-from fss_sat.planning.ground_problem import Cube, GroundEffectSpec, GroundProblem
+from fss_sat.planning.ground_problem import GroundEffectSpec, GroundProblem
 
 MAX_SPLIT = 256  # effects one `unless` expansion may produce; past it, the caller uses the PDDL path
 

@@ -32,7 +32,7 @@ _LAZY: dict[str, str] = {
 
 __all__ = sorted(_LAZY)
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # names for static analysers (re-exported lazily through __all__)
     from fss_sat.samplers.base import NotFittedError, Sampler, log_likelihood, log_odds, logit
     from fss_sat.samplers.compiled import CompiledSampler
     from fss_sat.samplers.exact import ExactSampler

@@ -49,7 +49,14 @@ from fss_sat.constraints.base import Constraint, ConstraintConfig, find_cycle
 from fss_sat.encode import Encoding, encode
 from fss_sat.errors import InputError, SolverError, StateSpaceError
 from fss_sat.samplers.base import MaxSatResult, Sampler, at_threshold, log_odds, rng_of
-from fss_sat.samplers.tiers import AUTO_BANS_PER_FRAME, SOLVED_CACHE, cpsat_backend, portfolio_circuit, ranked_backend, ranked_is_strong
+from fss_sat.samplers.tiers import (
+    AUTO_BANS_PER_FRAME,
+    SOLVED_CACHE,
+    cpsat_backend,
+    portfolio_circuit,
+    ranked_backend,
+    ranked_is_strong,
+)
 from fss_sat.solve import INFEASIBLE, SatOracle, make_backend
 
 BACKENDS = ("rc2", "cpsat", "compiled")  # "compiled": delegate to CompiledSampler

@@ -150,7 +150,7 @@ class NeuralSampler(Sampler):
         loss_fn = self._loss(cfg)
         best, best_state, since = float("inf"), None, 0
         history = []
-        for epoch in range(cfg.epochs):
+        for _epoch in range(cfg.epochs):
             net.train()
             order = tr[torch.randperm(len(tr), generator=gen).numpy()]
             for lo in range(0, len(order), cfg.batch_size):

@@ -20,7 +20,6 @@ gets margins near 0: the estimator says it does not know. Every error comes from
 from __future__ import annotations
 
 import math
-
 from collections.abc import Sequence
 from typing import Any
 

@@ -15,7 +15,7 @@ import numpy as np
 from ortools.sat.python import cp_model
 
 from fss_sat.errors import SolverError
-from fss_sat.solve.base import FEASIBLE, INFEASIBLE, OPTIMAL, TIMEOUT, SolveResult, Soft, check_soft, check_weights
+from fss_sat.solve.base import FEASIBLE, INFEASIBLE, OPTIMAL, TIMEOUT, Soft, SolveResult, check_soft, check_weights
 
 
 def _ref(lit: int) -> int:

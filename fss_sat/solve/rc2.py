@@ -16,7 +16,7 @@ from pysat.examples.rc2 import RC2, RC2Stratified
 from pysat.formula import WCNF
 from pysat.solvers import Solver
 
-from fss_sat.solve.base import INFEASIBLE, OPTIMAL, TIMEOUT, SolveResult, Soft, check_soft, units_from_weights
+from fss_sat.solve.base import INFEASIBLE, OPTIMAL, TIMEOUT, Soft, SolveResult, check_soft, units_from_weights
 from fss_sat.solve.sat import model_array
 
 

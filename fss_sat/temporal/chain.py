@@ -14,6 +14,7 @@ from fss_sat.errors import InputError
 from fss_sat.statespace import StateSpace
 from fss_sat.temporal.model import TransitionModel
 
+
 @dataclass(frozen=True, slots=True)
 class _Step:
     """One transition kind (an action index or unknown) over the reachable states.

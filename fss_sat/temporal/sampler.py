@@ -30,6 +30,7 @@ from fss_sat.temporal.model import (
 )
 from fss_sat.temporal.window import _WindowMaxSat
 
+
 @dataclass(slots=True)
 class _Stream:
     """Streaming state: frame count, exact max-product / filter vectors, fixed-lag buffers."""

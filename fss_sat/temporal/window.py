@@ -17,6 +17,7 @@ from fss_sat.solve import INFEASIBLE, make_backend
 from fss_sat.temporal.chain import _NO_SEQUENCE
 from fss_sat.temporal.model import TransitionModel, _log
 
+
 @dataclass(frozen=True, slots=True)
 class WindowResult:
     """The last window solve: its states, whether it timed out, clause counts and time."""
