@@ -24,11 +24,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import slow_unless
+
 from fss_sat import StateSpace, load_task
 from fss_sat.errors import GroundingError, PddlError
-from fss_sat.errors import GroundingError
 
 ADL = Path(__file__).resolve().parent / "data" / "adl"
 
@@ -650,7 +649,6 @@ def test_a_goal_quantified_over_an_undeclared_type_is_an_error_at_the_type(goal,
 
 def test_absorb_keeps_the_minimal_cubes_in_order_and_is_fast_on_large_forms():
     import random
-    import time
 
     from fss_sat.domain import dnf as D
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import task
+
 from fss_sat.errors import InputError
 from fss_sat.evaluation.adversarial import FAMILIES, family_frames
 from fss_sat.samplers import CompiledSampler, ExactSampler, MaxSatSampler, log_likelihood

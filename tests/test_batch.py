@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import problem_paths, slow_unless, task
 
-from conftest import problem_paths, task
-from conftest import slow_unless
 from fss_sat.errors import InputError
 from fss_sat.evaluation.batch import SamplerJob, chunks, clear_cache, run_batch, run_chunk, worker_sampler
 from fss_sat.evaluation.estimators import estimate

@@ -6,8 +6,8 @@ import functools
 import json
 
 import pytest
-
 from conftest import DOMAINS, run_cli
+
 from fss_sat.errors import InputError
 from fss_sat.evaluation.bench import ROW_KEYS, BenchConfig, resolve_problems, run_bench
 
@@ -140,7 +140,7 @@ def test_cli_bad_options(args, msg):
 def test_rows_report_solver_timeouts_and_gap_bounds():
     """maxsat and exact claim an optimum (gap 0, no timeouts here); threshold and greedy do not."""
     rows = preset_rows()
-    for (d, e, s), r in rows.items():
+    for (_d, _e, s), r in rows.items():
         assert r.timeouts == 0
         if s == "maxsat":
             assert r.gap_bound_max == 0.0 and r.to_dict()["gap_bound_max"] == 0.0

@@ -7,12 +7,12 @@ import json
 
 import numpy as np
 import pytest
-
 from conftest import DATA, space, task
+
 from fss_sat.cli import main
 from fss_sat.compiled import CompileConfig, compile_encoding, compile_states, count_models, model_outside
-from fss_sat.encode import compile_task
 from fss_sat.debug import check
+from fss_sat.encode import compile_task
 
 NO_ACTIONS = (str(DATA / "no_actions_domain.pddl"), str(DATA / "no_actions_problem.pddl"))
 BUGGY = (str(DATA / "buggy_blocksworld.pddl"), str(DATA / "buggy_blocksworld_p03.pddl"))

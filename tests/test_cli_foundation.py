@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import pytest
-
 from conftest import DATA, problem_paths, run_cli, task
+
 from fss_sat import load_task
 from fss_sat.io import read_states
 

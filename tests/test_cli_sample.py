@@ -6,8 +6,8 @@ import json
 
 import numpy as np
 import pytest
-
 from conftest import problem_paths, run_cli, space, task
+
 from fss_sat.io import read_states, write_probabilities
 from fss_sat.samplers import ExactSampler
 

@@ -2,18 +2,23 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
+from conftest import loop_problems, shipped_problems, slow_unless, space, task
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import shipped_problems, space, task
-from conftest import loop_problems, slow_unless
 from fss_sat import InputError
-from fss_sat.errors import SolverError
-from fss_sat.compiled import CompileConfig, CompiledCircuit, auto_order, compile_circuit, compile_encoding, compile_states
+from fss_sat.compiled import (
+    CompileConfig,
+    CompiledCircuit,
+    auto_order,
+    compile_circuit,
+    compile_encoding,
+    compile_states,
+)
 from fss_sat.encode import compile_task
+from fss_sat.errors import SolverError
 from fss_sat.problems import generated_task
 from fss_sat.samplers import ExactSampler, MaxSatSampler, log_likelihood
 from fss_sat.samplers.base import log_odds

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import space, task
+
 from fss_sat.compiled import CompiledCircuit, compile_states
 from fss_sat.compiled.linear import linear_rows
 from fss_sat.samplers import ExactSampler

@@ -6,10 +6,9 @@ from __future__ import annotations
 import re
 
 import pytest
+from conftest import DATA, loop_problems, problem_paths, run_cli, shipped_problems, space, task
 from pysat.solvers import Solver
 
-from conftest import DATA, problem_paths, run_cli, shipped_problems, space, task
-from conftest import loop_problems
 from fss_sat import load_task
 from fss_sat.constraints.base import ConstraintConfig
 from fss_sat.constraints.cooccurrence import cooccurrence_constraints
@@ -138,7 +137,6 @@ def test_checked_in_encodings_are_current(domain, problem):
 
 
 from fd_oracle import _fd_groups  # noqa: E402  (FD translate -> mutex groups, shared with test_ipc_collection)
-
 
 FD_PROBLEMS = [
     ("blocksworld", "p03"), ("blocksworld", "p04"), ("blocksworld", "p05"), ("tables", "p01"),

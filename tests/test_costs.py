@@ -9,9 +9,9 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
+import fd_oracle
 import pytest
 
-import fd_oracle
 from fss_sat import StateSpace, compile_task, load_task
 from fss_sat.errors import GroundingError, PddlError
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import run_cli, task
+
 from fss_sat.errors import InputError
 
 

@@ -7,9 +7,8 @@ import re
 
 import numpy as np
 import pytest
+from conftest import DATA, loop_problems, problem_paths, run_cli, shipped_problems, space, task
 
-from conftest import DATA, problem_paths, run_cli, shipped_problems, space, task
-from conftest import loop_problems
 from fss_sat import load_task
 from fss_sat.compiled import CompileConfig
 from fss_sat.constraints.derive import derive_constraints
@@ -391,10 +390,10 @@ def test_explain_judges_static_atoms_it_is_given():
 
 
 def test_explain_judges_derived_atoms_against_their_rules(tmp_path):
+    from test_normalise import DERIVED_GOAL_DOMAIN, DERIVED_GOAL_PROBLEM
+
     from fss_sat import load_task
     from fss_sat.debug import explain
-
-    from test_normalise import DERIVED_GOAL_DOMAIN, DERIVED_GOAL_PROBLEM
 
     (tmp_path / "d.pddl").write_text(DERIVED_GOAL_DOMAIN)
     (tmp_path / "p.pddl").write_text(DERIVED_GOAL_PROBLEM)

@@ -5,10 +5,9 @@ from __future__ import annotations
 import itertools
 
 import pytest
+from conftest import DATA, loop_problems, problem_paths, shipped_problems, task
 from pddl import parse_domain, parse_problem
 
-from conftest import DATA, problem_paths, shipped_problems, task
-from conftest import loop_problems
 from fss_sat import InputError, load_task
 from fss_sat.errors import GroundingError, PddlError
 

@@ -12,11 +12,10 @@ import warnings
 from pathlib import Path
 
 import pytest
+from conftest import problem_paths
 
 from fss_sat import StateSpace, load_task
-from fss_sat.errors import PddlError
-from fss_sat.errors import PddlWarning
-from conftest import problem_paths
+from fss_sat.errors import PddlError, PddlWarning
 
 BW_DOMAIN = Path(problem_paths("blocksworld", "p03")[0]).read_text()
 BW_P03 = Path(problem_paths("blocksworld", "p03")[1]).read_text()

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from conftest import space, task
+
 from fss_sat.errors import InputError
 from fss_sat.evaluation import metrics as M
 from fss_sat.evaluation.estimators import (
@@ -208,8 +208,9 @@ def test_grasp_ambiguity_uses_the_effects_that_fire():
     """ADL briefcase: `move` adds `at(p,to)` only for the portables inside (a conditional
     effect). Oracle: Task.apply on the state before the (possibly failed) move, whose changes
     are exactly its effects in this domain (added atoms were false, deleted ones true)."""
-    from fss_sat import load_task
     from conftest import DATA
+
+    from fss_sat import load_task
 
     t = load_task(str(DATA / "adl" / "briefcase.pddl"), str(DATA / "adl" / "briefcase_p1.pddl"))
     w = random_walk(t, 300, fail_prob=0.3, random_state=2)

@@ -14,10 +14,10 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
+import fd_oracle
 import numpy as np
 import pytest
 
-import fd_oracle
 from fss_sat import StateSpace, compile_task, load_task
 from fss_sat.domain.normalise import MAX_DISJUNCTS
 

@@ -7,11 +7,10 @@ enumeration of the reachable states for the MAP of frames with every probability
 
 from __future__ import annotations
 
-
 import numpy as np
 import pytest
-
 from conftest import SMALL, space, task
+
 from fss_sat.constraints.base import Constraint, find_cycle
 from fss_sat.constraints.derive import derive_constraints
 from fss_sat.constraints.forest import forest_cuts, is_functional

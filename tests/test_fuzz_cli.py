@@ -15,11 +15,11 @@ import re
 from pathlib import Path
 
 import pytest
+from conftest import problem_paths, task
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from fss_sat.cli import main
-from conftest import problem_paths, task
 
 FUZZ = settings(max_examples=int(__import__("os").environ.get("FSS_FUZZ_EXAMPLES", "60")), deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 TABLES = task("tables", "p01")

@@ -25,9 +25,8 @@ from pathlib import Path
 from unittest import mock
 
 import pytest
+from conftest import DATA, ROOT, loop_problems, problem_paths, shipped_problems, task
 
-from conftest import DATA, ROOT, problem_paths, shipped_problems, task
-from conftest import loop_problems
 from fss_sat import load_task
 from fss_sat.domain import GroundAction, Task
 from fss_sat.domain import ground_schemas as L
@@ -168,7 +167,7 @@ def _random_pddl(rng: random.Random, adl: bool) -> tuple[str, str]:
         p, ts = rng.choice(pool_preds)
         args = []
         for t in ts:
-            fits = (lambda vt: sub(vt, t)) if strict else (lambda vt: sub(vt, t) or sub(t, vt))
+            fits = (lambda vt, t=t: sub(vt, t)) if strict else (lambda vt, t=t: sub(vt, t) or sub(t, vt))
             pool = [v for v, vt in scope if fits(vt)] + [k for k, kt in consts.items() if fits(kt)]
             if not pool:
                 return None
@@ -391,10 +390,10 @@ def test_arithmetic_grounding_equals_the_generic_path():
 
 
 def test_feature_indexer_matches_the_feature_order():
+    import numpy as np
+
     from fss_sat.domain.indexer import FeatureIndexer
     from fss_sat.domain.model import LiftedAtom
-
-    import numpy as np
 
     for d, p in [("hanoi", "p05"), ("tables", "p03")]:
         t = task(d, p)

@@ -9,9 +9,8 @@ from collections import deque
 
 import numpy as np
 import pytest
+from conftest import SMALL, loop_problems, problem_paths, run_cli, shipped_problems, space, task
 
-from conftest import SMALL, problem_paths, run_cli, shipped_problems, space, task
-from conftest import loop_problems
 from fss_sat import load_task
 from fss_sat.constraints import h2 as h2_module
 from fss_sat.constraints.base import Constraint, ConstraintConfig

@@ -7,8 +7,8 @@ import inspect
 
 import numpy as np
 import pytest
-
 from conftest import task
+
 from fss_sat.errors import InputError
 from fss_sat.samplers import CompiledSampler, ExactSampler, GreedyCoocSampler, MaxSatSampler, ThresholdSampler
 
@@ -211,6 +211,7 @@ def test_readme_interface_holds_for_every_sampler(cls):
 def test_neural_sample_and_pipeline_missing_prior():
     pytest.importorskip("torch")
     from conftest import space
+
     from fss_sat.samplers.neural import NeuralSampler, Pipeline
 
     t = _t()

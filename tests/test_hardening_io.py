@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import problem_paths, run_cli, task
+
 from fss_sat.cli import main
 from fss_sat.errors import InputError
 from fss_sat.io import read_frames, read_probabilities, read_states, write_probabilities, write_states
@@ -271,8 +271,9 @@ def test_jsonl_rows_in_order_blank_middle_line_is_a_frame_no_frame_column(capsys
 
 
 def test_states_output_streams_in_chunks(capsys, tmp_path, monkeypatch):
-    import fss_sat.cli.cmd_states as cs
     from conftest import space
+
+    import fss_sat.cli.cmd_states as cs
 
     monkeypatch.setattr(cs, "CHUNK", 7)  # 54 states: several chunks and a ragged last one
     out = tmp_path / "s.csv"
@@ -321,8 +322,8 @@ def test_rc2_all_null_jsonl_line_end_to_end(tmp_path):
 
 def test_rc2_never_gets_a_zero_weight_soft_clause(monkeypatch):
     import pysat.examples.rc2 as rc2mod
-
     from conftest import space
+
     from fss_sat.samplers import ExactSampler, log_likelihood
 
     seen: list[list[int]] = []

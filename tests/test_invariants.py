@@ -11,9 +11,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import loop_problems, problem_paths, shipped_problems, space, task
 
-from conftest import problem_paths, shipped_problems, space, task
-from conftest import loop_problems
 from fss_sat import StateSpace, load_task
 from fss_sat.constraints.base import Constraint
 from fss_sat.constraints.invariants import (
@@ -388,7 +387,7 @@ def _random_task(rng: random.Random, tmp: Path, adl: bool = False):
     for n in range(rng.randint(1, 4)):
         params = [(f"?v{j}", rng.choice(types)) for j in range(rng.randint(1, 3))]
 
-        def atom():
+        def atom(params=params):
             p, ts = rng.choice(preds)
             args = []
             for t in ts:

@@ -21,16 +21,15 @@ import sys
 from pathlib import Path
 
 import pytest
+from conftest import ROOT, slow_unless
 from pysat.solvers import Solver
+from test_constraints import _fd_groups
+from test_invariants import _violations
 
-from conftest import ROOT
-from conftest import slow_unless
 from fss_sat import StateSpace, load_task
 from fss_sat.constraints.invariants import invariant_constraints, synthesize
 from fss_sat.constraints.static import static_constraints
 from fss_sat.encode import encode
-from test_constraints import _fd_groups
-from test_invariants import _violations
 
 DATA = Path(__file__).resolve().parent / "data" / "invariants"
 DOMAINS = ["sokoban", "depot", "blocks_heavy", "ferry", "cart"]

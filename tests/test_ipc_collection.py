@@ -22,13 +22,11 @@ import shutil
 import tempfile
 from pathlib import Path
 
+import fd_oracle
 import numpy as np
 import pytest
+from conftest import DATA, slow_unless
 from pysat.solvers import Solver
-
-import fd_oracle
-from conftest import DATA
-from conftest import slow_unless
 
 IPC = DATA / "ipc"
 MAX_STATES = 50_000

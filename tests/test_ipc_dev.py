@@ -31,13 +31,11 @@ import tempfile
 import warnings
 from pathlib import Path
 
+import fd_oracle
 import numpy as np
 import pytest
+from conftest import DATA, slow_unless
 from pysat.solvers import Solver
-
-import fd_oracle
-from conftest import DATA
-from conftest import slow_unless
 
 IPC_DEV = DATA / "ipc_dev"
 MANIFEST = IPC_DEV / "MANIFEST.tsv"

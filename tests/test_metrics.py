@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-
 from conftest import space, task
+
 from fss_sat.errors import InputError
 from fss_sat.evaluation import metrics as M
 from fss_sat.samplers import ExactSampler, ThresholdSampler, log_likelihood

@@ -7,9 +7,9 @@ import itertools
 import numpy as np
 import pytest
 import torch
+from conftest import space, task
 from sklearn.metrics import average_precision_score
 
-from conftest import space, task
 from fss_sat import InputError
 from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.samplers import GreedyCoocSampler, MaxSatSampler, NotFittedError

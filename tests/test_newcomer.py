@@ -13,7 +13,6 @@ import sys
 
 import numpy as np
 import pytest
-
 from conftest import run_cli, task
 
 import fss_sat.cli

@@ -19,12 +19,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import DATA, problem_paths, run_cli, slow_unless
 
-from conftest import DATA, problem_paths, run_cli
-from conftest import slow_unless
 from fss_sat import StateSpace, load_task
-from fss_sat.errors import PddlError
-from fss_sat.errors import GroundingError, PddlWarning
+from fss_sat.errors import GroundingError, PddlError, PddlWarning
 
 LENIENT = DATA / "lenient"
 BW_DOMAIN, BW_P03 = (Path(p) for p in problem_paths("blocksworld", "p03"))

@@ -13,12 +13,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import loop_problems, problem_paths, shipped_problems, slow_unless, space, task
 
-from conftest import problem_paths, shipped_problems, space, task
-from conftest import loop_problems, slow_unless
 from fss_sat import InputError, load_task
-from fss_sat.errors import PddlError
-from fss_sat.errors import GroundingError
+from fss_sat.errors import GroundingError, PddlError
 
 
 def _same_task(a, b) -> None:
@@ -171,6 +169,7 @@ def test_static_goal_literals_are_decided_at_load():
 @pytest.mark.slow
 def test_sample_pddl_out_writes_one_planner_ready_problem_per_frame(tmp):
     from conftest import run_cli
+
     from fss_sat.io import read_states, write_probabilities
 
     t = task("blocksworld", "p03")

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-
 from conftest import DOMAINS, space, task
+
 from fss_sat.errors import InputError
 from fss_sat.evaluation.bench import BenchConfig, resolve_problems, run_bench
 from fss_sat.evaluation.plan_success import PlanScorer

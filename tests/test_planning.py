@@ -13,9 +13,8 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import ROOT, slow_unless, space, task
 
-from conftest import ROOT, space, task
-from conftest import slow_unless
 from fss_sat.errors import InputError
 from fss_sat.planning import Planner, execute, plan, plan_success
 
@@ -455,6 +454,7 @@ def test_files_unified_planning_cannot_read_are_planned_from_the_ground_task(pla
     variable, `(at-plane?a)`: unified-planning's reader refuses both, fss_sat reads them, and
     the ground task is what is planned."""
     from conftest import ROOT as root
+
     from fss_sat import load_task
 
     data = root / "tests" / "data" / "ipc_dev" / "philosophers"
@@ -511,6 +511,7 @@ def test_a_goal_whose_normal_form_is_too_large_is_planned_as_a_conjunction(plann
     """optical-telegraphs p01: four derived `blocked` atoms of 48 cases each (48^4 in normal
     form) stay apart in `Goal.more`; Fast Downward gets each as a derived atom and plans."""
     from conftest import ROOT as root
+
     from fss_sat import load_task
 
     data = root / "tests" / "data" / "ipc_dev" / "optical-telegraphs"
@@ -625,10 +626,11 @@ def test_the_sas_path_plans_exactly_when_a_goal_is_reachable(tmp_path, adl):
     plans cost the least, and every plan executes. Mutex groups come from the invariants."""
     import random
 
+    from test_invariants import _random_task
+
     from fss_sat.planning.execute import check_plan
     from fss_sat.planning.fast_downward import solve_fd
     from fss_sat.planning.ground_problem import GroundProblem, ground_problem
-    from test_invariants import _random_task
 
     rng = random.Random(777 + adl)
     checked = found = grouped = 0

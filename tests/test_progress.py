@@ -7,8 +7,8 @@ from __future__ import annotations
 import json
 
 import numpy as np
-
 from conftest import DOMAINS, problem_paths, task
+
 from fss_sat.cli import main
 from fss_sat.compiled import CompiledCircuit, compile_circuit, count_models
 from fss_sat.debug import check

@@ -7,7 +7,6 @@ from __future__ import annotations
 import re
 
 import pytest
-
 from conftest import ROOT
 from test_docs import FENCE, PAGES, RUN, python_blocks, run_block
 

@@ -22,7 +22,12 @@ from fss_sat import InputError
 from fss_sat.adapters import ConstrainedEstimate, ConstrainedEstimator
 from fss_sat.features import state_to_dict
 from fss_sat.samplers import (
-    CompiledSampler, ExactSampler, GreedyCoocSampler, MaxSatSampler, Sampler, ThresholdSampler,
+    CompiledSampler,
+    ExactSampler,
+    GreedyCoocSampler,
+    MaxSatSampler,
+    Sampler,
+    ThresholdSampler,
 )
 
 # s3e and the offline VLM's images (Pillow) at import: every test here needs both

@@ -6,11 +6,10 @@ import itertools
 
 import numpy as np
 import pytest
+from conftest import SMALL, loop_problems, space, task
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from conftest import SMALL, space, task
-from conftest import loop_problems
 from fss_sat import InputError
 from fss_sat.adapters import ConstrainedEstimator
 from fss_sat.samplers import ExactSampler, GreedyCoocSampler, MaxSatSampler, ThresholdSampler, log_likelihood

@@ -9,14 +9,21 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from conftest import problem_paths, run_cli, slow_unless, task
 from PIL import Image
 
-from conftest import problem_paths, run_cli, task
-from conftest import slow_unless
 from fss_sat.errors import InputError
 from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.problems import generated_task
-from fss_sat.scenes import CAMERA, CameraEffects, ImageEstimator, layout_for, layout_from_spec, render_state, render_states
+from fss_sat.scenes import (
+    CAMERA,
+    CameraEffects,
+    ImageEstimator,
+    layout_for,
+    layout_from_spec,
+    render_state,
+    render_states,
+)
 
 PROBLEMS = [("tables", "p03"), ("realrobot", "p03"), ("blocksworld", "p05")]
 #: atom error rate of the estimator under `CAMERA` effects, per variant, measured on 300

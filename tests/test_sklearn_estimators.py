@@ -41,9 +41,17 @@ except ImportError:  # pragma: no cover - pyproject allows scikit-learn 1.4
     get_tags = None
 
 from conftest import space, task
+
 from fss_sat.errors import FssSatError, InputError
 from fss_sat.evaluation.adversarial import family_frames
-from fss_sat.samplers import CompiledSampler, ExactSampler, GreedyCoocSampler, MaxSatSampler, ThresholdSampler, log_likelihood
+from fss_sat.samplers import (
+    CompiledSampler,
+    ExactSampler,
+    GreedyCoocSampler,
+    MaxSatSampler,
+    ThresholdSampler,
+    log_likelihood,
+)
 
 T = ("blocksworld", "p04")  # 29 features, 125 states, an acyclic relation (lazy cycle bans)
 

@@ -17,7 +17,7 @@ SOFT = [([1], 3), ([3], 2), ([-2], 4), ([4, -1], 1), ([2, 4], 0)]
 def _brute(hard, soft, n):
     best = None
     for bits in itertools.product([False, True], repeat=n):
-        val = lambda l: bits[abs(l) - 1] == (l > 0)  # noqa: E731
+        val = lambda l, bits=bits: bits[abs(l) - 1] == (l > 0)  # noqa: E731
         if all(any(val(l) for l in c) for c in hard):
             cost = sum(w for c, w in soft if not any(val(l) for l in c))
             best = cost if best is None else min(best, cost)

@@ -11,7 +11,6 @@ import subprocess
 import sys
 
 import pytest
-
 from conftest import ROOT
 
 HEAVY = ("pysat", "ortools", "torch", "sklearn", "scipy", "matplotlib")

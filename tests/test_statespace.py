@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 import pytest
-
 from conftest import space, task
+
 from fss_sat import StateSpace
 from fss_sat.errors import StateSpaceError
 
@@ -90,8 +90,8 @@ def test_enumeration_is_deterministic():
 
 
 def test_forecast_stops_before_the_layer_that_passes_the_cap_and_never_otherwise():
-    from fss_sat.problems.blocksworld import blocksworld_domain, blocksworld_problem
     from fss_sat import load_task
+    from fss_sat.problems.blocksworld import blocksworld_domain, blocksworld_problem
 
     t = load_task(blocksworld_domain(), blocksworld_problem(9))
     full, forecast = [], []
@@ -105,8 +105,9 @@ def test_forecast_stops_before_the_layer_that_passes_the_cap_and_never_otherwise
     with pytest.raises(StateSpaceError, match="forecast"):
         StateSpace.build(task("blocksworld", "p05"), max_states=len(a), forecast=True)
     # ... but at the cooc rule's default cap it cuts none of the shipped problems' BFS
-    from fss_sat.constraints.base import ConstraintConfig
     from conftest import shipped_problems
+
+    from fss_sat.constraints.base import ConstraintConfig
 
     cap = ConstraintConfig().cooc_max_states
     for d, p in shipped_problems():
@@ -120,6 +121,7 @@ def test_forecast_stops_before_the_layer_that_passes_the_cap_and_never_otherwise
 
 def _adl_task(name: str):
     from conftest import DATA
+
     from fss_sat import load_task
 
     return load_task(DATA / "adl" / f"{name}.pddl", DATA / "adl" / f"{name}_p1.pddl")

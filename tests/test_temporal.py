@@ -9,9 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import problem_paths, run_cli, slow_unless, space, task
 
-from conftest import problem_paths, run_cli, space, task
-from conftest import slow_unless
 from fss_sat.errors import InputError
 from fss_sat.evaluation.trajectories import random_walk
 from fss_sat.io import read_states, write_probabilities
@@ -53,8 +52,19 @@ def ref_events(t, model: TransitionModel, x: np.ndarray, y: np.ndarray, key, S: 
     return [e for e in ev if e > 0]
 
 
+_REF_LOG_T: dict = {}  # the matrices below, shared by the brute-force tests (each is S^2 task.apply calls)
+
+
 def ref_log_T(t, model, X, key, objective):
-    """Dense S x S log-transition matrix of the reference model."""
+    """Dense S x S log-transition matrix of the reference model (computed once per task, model,
+    states, action and objective; callers get a copy)."""
+    memo = (id(t), id(model), X.shape, X.tobytes(), key, objective)  # the entry keeps t and model alive
+    if memo not in _REF_LOG_T:
+        _REF_LOG_T[memo] = (t, model, _ref_log_T(t, model, X, key, objective))
+    return _REF_LOG_T[memo][2].copy()
+
+
+def _ref_log_T(t, model, X, key, objective):
     S = len(X)
     L = np.full((S, S), -np.inf)
     for a in range(S):
