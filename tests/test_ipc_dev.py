@@ -79,7 +79,10 @@ def translate_ahead(cases) -> None:
     """Start FD's translations of `cases`, in order, one at a time on a background thread (the
     translator runs in its own process): tests/conftest.py calls this once the session is
     collected, so on a machine with a free core the translations run while the tests before
-    this module do. `sas` waits for its case's translation; an error is raised in that test."""
+    this module do (at nice 10, so they take no time from a test that could use the core).
+    `sas` waits for its case's translation; an error is raised in that test."""
+    import os
+    import sys
     import threading
     from concurrent.futures import Future
 
@@ -87,6 +90,11 @@ def translate_ahead(cases) -> None:
     _AHEAD.update((c, Future()) for c in todo)
 
     def work() -> None:
+        if sys.platform.startswith("linux"):  # this thread, and the translators it forks, yield to the tests
+            try:
+                os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), 10)
+            except OSError:
+                pass
         for c in todo:
             fut = _AHEAD[c]
             if fut.set_running_or_notify_cancel():
