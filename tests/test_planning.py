@@ -337,23 +337,30 @@ def _with_goal(t, tmp, rng):
 
 
 @pytest.mark.slow
-@pytest.mark.oracle
-@pytest.mark.parametrize("adl", [False, True], ids=["strips", "adl"])
-def test_random_tasks_plan_exactly_when_a_goal_is_reachable(planner, tmp_path, adl):
+def _random_goal_tasks(seed: int, tmp, adl: bool, n: int):
+    """`n` random tasks with random goals (seeded): (task, the least costs of its goal states
+    from :init by uniform-cost search, empty when no goal state is reachable)."""
     import random
 
     from test_invariants import _random_task
 
-    rng = random.Random(4242 + adl)
-    checked = found = 0
-    while checked < 40:
-        base = _random_task(rng, tmp_path, adl=adl)
+    rng = random.Random(seed)
+    checked = 0
+    while checked < n:
+        base = _random_task(rng, tmp, adl=adl)
         if base is None or not base.features:
             continue
-        t = _with_goal(base, tmp_path, rng)
+        t = _with_goal(base, tmp, rng)
         checked += 1
         reach = _search(t, t.init_bits())
-        goal_costs = [c for s, c in reach.items() if t.goal_satisfied(np.array(s))]
+        yield t, [c for s, c in reach.items() if t.goal_satisfied(np.array(s))]
+
+
+@pytest.mark.oracle
+@pytest.mark.parametrize("adl", [False, True], ids=["strips", "adl"])
+def test_random_tasks_plan_exactly_when_a_goal_is_reachable(planner, tmp_path, adl):
+    found = 0
+    for t, goal_costs in _random_goal_tasks(4242 + adl, tmp_path, adl, 40):
         out = planner.plan_state(t, t.init_bits(), optimal=True)
         assert out.message or out.found
         if not goal_costs:
@@ -624,24 +631,12 @@ def test_the_sas_path_plans_exactly_when_a_goal_is_reachable(tmp_path, adl):
     """`to_sas` (used past SAS_ABOVE_ACTIONS ground actions) forced on random tasks: Fast
     Downward's search finds a plan exactly when uniform-cost search reaches the goal, optimal
     plans cost the least, and every plan executes. Mutex groups come from the invariants."""
-    import random
-
-    from test_invariants import _random_task
-
     from fss_sat.planning.execute import check_plan
     from fss_sat.planning.fast_downward import solve_fd
     from fss_sat.planning.ground_problem import GroundProblem, ground_problem
 
-    rng = random.Random(777 + adl)
-    checked = found = grouped = 0
-    while checked < 40:
-        base = _random_task(rng, tmp_path, adl=adl)
-        if base is None or not base.features:
-            continue
-        t = _with_goal(base, tmp_path, rng)
-        checked += 1
-        reach = _search(t, t.init_bits())
-        goal_costs = [c for s, c in reach.items() if t.goal_satisfied(np.array(s))]
+    found = grouped = 0
+    for t, goal_costs in _random_goal_tasks(777 + adl, tmp_path, adl, 40):
         gp = ground_problem(t, t.init_bits())
         if not isinstance(gp, GroundProblem):
             assert (gp.status == "found") == (0 in goal_costs) and (gp.status == "unsolvable") == (not goal_costs)

@@ -44,7 +44,7 @@ def candidate_relations(task: Task) -> list[tuple[str, tuple[str, ...]]]:
     return out
 
 
-class _SoundSolver:
+class _SoundnessCheck:
     """A SAT session (`fss_sat.solve.sat`) over the sound constraints' clauses, built on the
     first query (so pysat is loaded only when a check needs it) and shared by every relation's
     proof: each cycle query adds its clauses under fresh selector variables it assumes, so
@@ -68,12 +68,12 @@ class _SoundSolver:
 
 
 def prove_acyclic(
-    task: Task, pred: str, nodes: Sequence[str], sound: Sequence[Constraint], solver: _SoundSolver | None = None
+    task: Task, pred: str, nodes: Sequence[str], sound: Sequence[Constraint], solver: _SoundnessCheck | None = None
 ) -> str | None:
     """None if `pred` is proved acyclic; otherwise the reason the proof failed. `solver` (over
     the same `sound` constraints) lets several proofs share one SAT solver."""
     if solver is None:
-        own = _SoundSolver(task, sound)
+        own = _SoundnessCheck(task, sound)
         try:
             return prove_acyclic(task, pred, nodes, sound, own)
         finally:
@@ -141,7 +141,7 @@ def cycle_constraints(task: Task, sound: Sequence[Constraint]) -> tuple[Constrai
     """
     fixed_false = {a for c in sound if c.kind == "fixed_false" for a in c.atoms}
     out = []
-    solver = _SoundSolver(task, sound)
+    solver = _SoundnessCheck(task, sound)
     try:
         proved = [(pred, nodes) for pred, nodes in candidate_relations(task)
                   if prove_acyclic(task, pred, nodes, sound, solver) is None]

@@ -4,7 +4,7 @@
   otherwise by the constraints), which constraints it violates with their provenance, a
   minimum set of feature flips that repairs it (a minimum correction set: MaxSAT, the rc2 backend, with the
   current values as weight-1 soft units over the hard clauses of `encode`), and a smallest
-  unsatisfiable subset (pysat `OptUx`) of the constraint clause groups plus the state's literals.
+  unsatisfiable subset (`fss_sat.solve.smallest_mus`) of the constraint clause groups plus the state's literals.
 - `check(task)`: soundness (every reachable and every observed state satisfies the
   constraints), completeness (the exact number of feature-projected models, counted on the
   compiled decision diagram, against the reachable states, with one spurious model and a
