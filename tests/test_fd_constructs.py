@@ -5,6 +5,8 @@
 - a precondition and a `:derived` body whose DNF is past `MAX_DISJUNCTS`: their universal
   conditions become derived predicates (axioms), as FD's translator compiles them. (Derived
   atoms are then compiled into ground preconditions, where the ground budget still applies.)
+  A precondition past `SPLIT_DISJUNCTS` (IPC assembly) takes the same route, and its task has
+  the successors of the split one, state by state.
 
 Each loads, and its BFS-reachable states equal those of FD's SAS+ task, state by state.
 """
@@ -100,3 +102,33 @@ def test_past_the_dnf_budget_the_universal_conditions_become_derived_predicates(
     made = [p.name for p in task.predicates if p.derived and "@" in p.name]
     assert made and all(p.startswith(("finish@pre.", "ready@")) for p in made)
     assert not any("@" in f for f in task.features)  # derived atoms stay out of the features
+
+
+def _successors(task) -> set[tuple[bytes, str, bytes]]:
+    """(state, ground action name, successor) over every reachable state."""
+    space = StateSpace.build(task)
+    out = set()
+    for row in np.asarray(space.bit_matrix(), dtype=bool):
+        for a in task.applicable(row):
+            nxt = np.asarray(task.apply(row, a), dtype=bool)
+            out.add((np.packbits(row).tobytes(), a.name, np.packbits(nxt).tobytes()))
+    assert out
+    return out
+
+
+@pytest.mark.oracle
+def test_a_precondition_past_the_split_budget_becomes_derived_predicates_with_the_same_task(monkeypatch):
+    # (forall (?x) (or (a ?x) (b ?x))) over 6 items: 64 disjuncts, past SPLIT_DISJUNCTS, under MAX_DISJUNCTS
+    import fss_sat.domain.lift as lift
+
+    n = 6
+    assert lift.SPLIT_DISJUNCTS < 2**n <= MAX_DISJUNCTS
+    ptext = _wide_problem(n)
+    task = load_task(WIDE, ptext)
+    assert any(p.name.startswith("finish@pre.") for p in task.predicates if p.derived)
+    monkeypatch.setattr(lift, "SPLIT_DISJUNCTS", MAX_DISJUNCTS)
+    split = load_task(WIDE, ptext)
+    assert not any(p.name.startswith("finish@pre.") for p in split.predicates if p.derived)
+    assert task.features == split.features
+    assert _successors(task) == _successors(split)
+    assert _rows(StateSpace.build(task).bit_matrix()) == _rows(_fd_states(WIDE, ptext, task))

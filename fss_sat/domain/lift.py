@@ -9,7 +9,9 @@ effect parameters, since `(when (exists ?y c) e)` is `(forall ?y (when c e))` wh
 not mention `?y`, and a disjunctive condition gives one `LiftedEffect` per disjunct, which is
 exact because effects are idempotent). Every split schema shares the same effects.
 
-A `when` condition whose normal form is past `MAX_DISJUNCTS` even so (a negated `exists`
+A precondition or `:derived` body past `SPLIT_DISJUNCTS` disjuncts has its universal
+quantifiers replaced by derived predicates first (`dnf_or_axioms`). A `when` condition whose
+normal form is past `MAX_DISJUNCTS` even so (a negated `exists`
 over objects that a parameter leaves open, say) has each outermost quantified subformula
 replaced by a literal of a new derived predicate (`normalise.axiomatise`, as Fast Downward's
 axioms), named `ACTION@GROUP.K` (no PDDL name holds `@`): its rules (`Axioms`) are compiled
@@ -169,22 +171,37 @@ def _conj(parts: tuple):
     return Op("and", parts)
 
 
+SPLIT_DISJUNCTS = 16
+"""Most DNF disjuncts a precondition or `:derived` body is split into before its universal
+quantifiers become derived predicates instead. Each disjunct is a lifted schema (or rule) that
+relaxed grounding joins on its own, while a derived predicate is decided once per ground binding,
+with the static atoms known: assembly's `forall ?res (imply (requires ?w ?res) ...)` splits
+into 392 schemas, whose joins cost 3x its whole load, for the same 114 ground actions."""
+
+
 def dnf_or_axioms(formula, lf: Lifter, names: Names, label: str, types: dict[str, tuple[str, ...]], base: str,
                   axioms: Axioms | None, where: str):
-    """The DNF of a precondition or `:derived` body (NNF); past `MAX_DISJUNCTS`, with its
-    outermost `forall`s under its `exists` replaced by negated literals of new derived predicates
-    named `base` and a count (`axiomatise(universal_only=True)`, as Fast Downward's translator
-    compiles universal conditions), whose rules `axioms` collects. Their own bodies are treated the
-    same way, so no exponential limit is left to hit where `forall` is the cause. Without
-    `axioms`, or with no `forall` to replace, the `TooMany` error stands."""
+    """The DNF of a precondition or `:derived` body (NNF); past `SPLIT_DISJUNCTS` disjuncts (or
+    `MAX_DISJUNCTS`, where the DNF itself is refused), with its outermost `forall`s under its
+    `exists` replaced by negated literals of new derived predicates named `base` and a count
+    (`axiomatise(universal_only=True)`, as Fast Downward's translator compiles universal
+    conditions), whose rules `axioms` collects. Their own bodies are treated the same way, so no
+    exponential limit is left to hit where `forall` is the cause. Without `axioms`, or with no
+    `forall` to replace, the DNF stands (past `MAX_DISJUNCTS`: the `TooMany` error)."""
     try:
-        return dnf(formula, lf, names, label)
+        disjuncts = dnf(formula, lf, names, label)
     except TooMany:
         if axioms is None:
             raise
         reduced, found = axiomatise(formula, types, base, universal_only=True)
         if not found:
             raise
+    else:
+        if axioms is None or len(disjuncts) <= SPLIT_DISJUNCTS:
+            return disjuncts
+        reduced, found = axiomatise(formula, types, base, universal_only=True)
+        if not found:
+            return disjuncts
     for head, head_params, definition in found:
         axioms.heads[head.predicate] = head_params
         for hidden, lits in dnf_or_axioms(definition, lf, Names(head.args), label, dict(head_params),
