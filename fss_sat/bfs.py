@@ -4,7 +4,7 @@ BFS runs layer by layer (`search`). A small search runs in plain Python on state
 (bit i is feature i), testing each action only where its anchor atom (`_anchor_of`) holds; once
 the work spent and forecast for the next layer passes `_PY_WORK` action and effect tests, the
 rest runs vectorised in numpy over the whole frontier (`_Vectorised`): the (state, action)
-pairs whose anchor holds, then every precondition of every pair at once on packed words, then
+pairs whose two anchors hold, then every precondition of every pair at once on packed words, then
 every conditional effect (`GroundEffect`) of an applicable pair. numpy is imported only then,
 so a small task's BFS, and the `cooc` rule built on it, never load it. Either way states are
 deduplicated and each layer is sorted by its packed bytes, so the order is the same, and
@@ -134,8 +134,11 @@ def _slices(weights: np.ndarray, limit: int) -> list[tuple[int, int]]:
 class _Vectorised:
     """One BFS layer in numpy: every successor of a packed frontier, with duplicates.
 
-    Each action is tested on the states where its anchor holds, the precondition atom rarest
-    among the states found so far; the (state, action) pairs are tested at once on packed words.
+    Each action is tested on the states where its two anchors hold, the precondition atoms
+    rarest among the states found so far: the pairs where the first holds come from a bool
+    column per distinct first anchor, and the second filters them (a third of the pairs, or
+    fewer, on IPC optical-telegraphs, termes and trucks) before the (state, action) pairs are
+    tested at once on packed words.
     For conditional effects, states are unpacked to bool rows with two extra columns, always
     true (index F) and always false (F + 1), which pad the condition index lists to one width."""
 
@@ -145,16 +148,14 @@ class _Vectorised:
         F = task.n_features
         acts = task.actions
         self.F, self.W = F, n_words
-        # anchor: the precondition atom true in the fewest of the states `seen` so far (bool S x F)
+        # anchors: the two precondition atoms true in the fewest of the states `seen` so far (bool
+        # S x F); the always-true column F stands in for a missing one
         freq = seen.sum(axis=0).tolist()
-        anchor = np.fromiter(
-            (min(a.pre_pos, key=lambda i: (freq[i], i)) if a.pre_pos else -1 for a in acts), dtype=np.int64, count=len(acts)
-        )
-        order = np.argsort(anchor, kind="stable")
-        a_sorted = anchor[order]
-        self.free = order[a_sorted < 0]
-        self.grouped = order[a_sorted >= 0]
-        self.cols, self.gstart, self.gsize = np.unique(a_sorted[a_sorted >= 0], return_index=True, return_counts=True)
+        pairs = [(sorted(a.pre_pos, key=lambda i: (freq[i], i)) + [F, F])[:2] for a in acts]
+        first = np.fromiter((p for p, _ in pairs), dtype=np.int64, count=len(acts))
+        self.grouped = np.argsort(first, kind="stable")  # actions by first anchor
+        self.cols, self.gstart, self.gsize = np.unique(first[self.grouped], return_index=True, return_counts=True)
+        self.second = np.fromiter((q for _, q in pairs), dtype=np.int64, count=len(acts))
         pre = mask_words([a.pre_pos for a in acts], n_words)
         neg = mask_words([a.pre_neg for a in acts], n_words)
         self.pre_cols = [np.ascontiguousarray(pre[:, k]) for k in range(n_words)]
@@ -183,8 +184,10 @@ class _Vectorised:
             B[:, F] = True
             B[:, F + 1] = False
             rr, kk = np.nonzero(B[:, self.cols])
-            r = np.concatenate([np.repeat(rr, self.gsize[kk]), np.repeat(np.arange(w.shape[0]), self.free.size)])
-            a = np.concatenate([self.grouped[_ranges(self.gstart[kk], self.gsize[kk])], np.tile(self.free, w.shape[0])])
+            r = np.repeat(rr, self.gsize[kk])
+            a = self.grouped[_ranges(self.gstart[kk], self.gsize[kk])]
+            hold = B[r, self.second[a]]  # the second anchor, before the word-by-word tests
+            r, a = r[hold], a[hold]
             for plo in range(0, r.size, _PAIRS):
                 out.append(self._apply(w, B, r[plo : plo + _PAIRS], a[plo : plo + _PAIRS]))
         return np.concatenate(out)
