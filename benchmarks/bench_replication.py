@@ -12,8 +12,11 @@ pyperplan plan from the estimated state, executed from the true state, and print
 beside validity for each sampler.
 
 `--estimators vision,vision-instruct` runs the same tables on rendered images read by the
-zero-shot image estimator (`fss_sat.evaluation.vision`); the paper's numbers are matched to
-them as `vision` ~ `vlm` and `vision-instruct` ~ `vlm-instruct`.
+zero-shot image estimator (`fss_sat.evaluation.vision`); `vision-hard` renders with the hard
+camera effects (the paper's error level) and `vision-learned` reads them with a small CNN
+trained on renderings of other states. The paper's numbers are matched to them as
+`vision-instruct` ~ `vlm-instruct` and every other vision preset ~ `vlm`. The error level of
+each estimator (atoms wrong at 0.5, raw validity) is printed before the effects.
 
 Run: python benchmarks/bench_replication.py [--seeds 0,1,2] [--frames 300] [--quick] [--plan] [--estimators vlm,vlm-instruct]
 """
@@ -47,8 +50,11 @@ SIM = {"tables": "simulated (tables)", "realrobot": "real robot (realrobot)"}
 
 
 def paper_key(domain: str, estimator: str) -> tuple[str, str]:
-    """The paper's setting a preset stands for: `vision` for `vlm`, `vision-instruct` for `vlm-instruct`."""
-    return domain, estimator.replace("vision", "vlm")
+    """The paper's setting a preset stands for: `vision-instruct` for `vlm-instruct`, and every
+    other vision preset (`vision`, `vision-hard`, `vision-learned`) for `vlm`."""
+    if estimator.startswith("vision"):
+        return domain, "vlm-instruct" if estimator == "vision-instruct" else "vlm"
+    return domain, estimator
 
 
 def settings(rows: dict) -> list[tuple[str, str]]:
@@ -107,6 +113,13 @@ def main() -> None:
             if smp == "greedy":
                 spread.setdefault((d, e), []).append(rel(r.micro_pr_auc, by[d, e, "threshold"].micro_pr_auc))
 
+    print("## Error level of each estimator (the paper: about 15-16% of atoms wrong, raw validity below 5.1%)\n")
+    print("| environment | estimator | atoms wrong (raw, at 0.5) | raw validity | raw validity AUC |")
+    print("|---|---|---:|---:|---:|")
+    for d, e in settings(rows):
+        t = rows[d, e, "threshold"]
+        print(f"| {SIM[d]} | {e} | {1.0 - t.hamming_acc:.1%} | {t.validity:.3f} | {t.validity_auc:.3f} |")
+    print()
     print("## Relative change against the raw estimator (threshold sampler)\n")
     print("| environment | estimator | paper: cooc micro-AUC | ours: greedy micro-AUC (pooled) | per-seed mean ± sd | "
           "raw validity AUC | greedy validity AUC | ours: greedy validity AUC change | ours: greedy validity@0.5 change | "

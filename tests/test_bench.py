@@ -13,7 +13,7 @@ from fss_sat.evaluation.bench import ROW_KEYS, BenchConfig, resolve_problems, ru
 
 KEYS = (
     "domain", "problem", "estimator", "sampler", "micro_pr_auc", "micro_roc_auc", "validity",
-    "validity_auc", "exact_match", "hamming_acc", "ll_gap", "ms_median", "ms_p95", "frames",
+    "validity_auc", "exact_match", "hamming_acc", "atom_error", "ll_gap", "ms_median", "ms_p95", "frames",
     "timeouts", "gap_bound_max", "plan_found", "plan_success", "plan_timeouts",
 )
 TABLE_KEYS = KEYS[:-3]  # the plan columns are printed only when a run plans (--plan)

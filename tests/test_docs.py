@@ -26,7 +26,7 @@ MAX_NO_RUN = 3  # across README.md and docs/: more means the docs show code nobo
 _REGISTERED = {m.split(":")[0].strip()
                for m in tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["pytest"]["ini_options"]["markers"]}
 _NEEDS = {"planner": ("fss_sat.planning",), "s3e": ("from s3e", "import s3e"), "vision": ("from PIL", "import PIL"),
-          "torch": ("import torch", "NeuralSampler"), "dask": ("dask",)}
+          "torch": ("import torch", "NeuralSampler", "LearnedImageEstimator"), "dask": ("dask",)}
 
 
 def _marks(code: str) -> list:

@@ -118,8 +118,10 @@ def test_layout_specs():
         layout_from_spec(t, {"place": "on-table"})
     with pytest.raises(InputError, match="arguments"):
         layout_from_spec(t, {"place": "robot-gripping"})
-    with pytest.raises(InputError, match="no built-in scene layout"):
-        layout_for(task("gripper", "p01"))
+    from fss_sat import load_task
+
+    with pytest.raises(InputError, match="no built-in scene layout"):  # every shipped domain has one: a domain of this file
+        layout_for(load_task(KITCHEN, KITCHEN_P))
     g = generated_task("blocksworld", 7)  # a larger generated problem renders and reads too
     S = random_walk(g, 40, random_state=0).states
     est = ImageEstimator(g)

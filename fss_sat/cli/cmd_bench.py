@@ -40,7 +40,7 @@ def register(sub) -> None:
     p = sub.add_parser("bench", help="compare samplers on synthetic VLM estimates (the seed paper's Figure 3)")
     p.add_argument("--domains", default=None, help="comma list of domains (default tables,realrobot, or only those --problems names)")
     p.add_argument("--problems", default=None, help="comma list: pNN, domain/pNN or domain:N[xM] (generated)")
-    p.add_argument("--estimators", default="vlm,vlm-instruct", help="estimator presets: vlm, vlm-instruct (synthetic noise) or vision, vision-instruct (rendered images read by the zero-shot image estimator)")
+    p.add_argument("--estimators", default="vlm,vlm-instruct", help="estimator presets: vlm, vlm-instruct (synthetic noise) or vision, vision-instruct (rendered images read by the zero-shot image estimator), vision-hard (the same under HARD camera effects: the seed paper's error level), vision-learned (read by a CNN trained on other renderings; needs torch)")
     p.add_argument("--samplers", default=None, help=f"registry sampler names (default {SAMPLERS_HELP})")
     p.add_argument("--seeds", default=None, help="comma list of seeds (default 0,1; --quick 0)")
     p.add_argument("--frames", type=int, default=None, help="test frames per seed (default 300; --quick 100)")

@@ -6,8 +6,10 @@ synthetic estimator gives probabilities on both. Each sampler is built through t
 with `TrainingData(train states, train probs)` (greedy's co-occurrence comes from the training
 walk's true states, as in the paper), run on the test frames in chunks
 (`fss_sat.evaluation.batch`), and scored with `fss_sat.evaluation.metrics`. Metrics pool the
-test frames of all seeds. `fss_sat.evaluation.report` turns a `BenchReport` into the markdown
-table and the plots (precision-recall curves, Figure 3a/b; validity bars, 3c/d).
+test frames of all seeds; every row also carries the estimator's own `atom_error` (atoms wrong
+at P >= 0.5, before any sampler), the error level its results are read at.
+`fss_sat.evaluation.report` turns a `BenchReport` into the markdown table and the plots
+(precision-recall curves, Figure 3a/b; validity bars, 3c/d).
 """
 from __future__ import annotations
 
@@ -81,6 +83,7 @@ class BenchRow:
     validity_auc: float
     exact_match: float
     hamming_acc: float
+    atom_error: float  # the estimator's, before any sampler: atoms wrong at P >= 0.5 (as `threshold`), all atoms
     ll_gap: float
     ms_median: float
     ms_p95: float
@@ -214,11 +217,11 @@ def _nanmax(a: np.ndarray) -> float:
 
 
 def _noise_model(est: Any, task):
-    from fss_sat.evaluation.estimators import NoiseModel, preset
-    from fss_sat.evaluation.vision import VISION_PRESETS, VisionEstimator, vision_preset
+    from fss_sat.evaluation.estimators import preset
+    from fss_sat.evaluation.vision import VISION_PRESETS, vision_preset
 
-    if isinstance(est, (NoiseModel, VisionEstimator)):
-        return est
+    if not isinstance(est, str) and callable(getattr(est, "probabilities", None)):
+        return est  # a NoiseModel, VisionEstimator or LearnedVisionEstimator (the same interface)
     return vision_preset(str(est)) if str(est) in VISION_PRESETS else preset(str(est), task)
 
 
@@ -308,7 +311,8 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: fl
         for est in cfg.estimators:
             model = _noise_model(est, task)
             pooled: dict[str, dict[str, list]] = {
-                s: {"Y": [], "S": [], "X": [], "T": [], "ms": [], "gap": [], "plan": [], "timed": [], "bound": []} for s in samplers
+                s: {"Y": [], "raw": [], "S": [], "X": [], "T": [], "ms": [], "gap": [], "plan": [], "timed": [], "bound": []}
+                for s in samplers
             }
             work, meta = [], []
             for seed in cfg.seeds:
@@ -332,6 +336,7 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: fl
             for (name, Y_true, P, opt), res in zip(meta, runs):
                 acc = pooled[name]
                 acc["Y"].append(Y_true)
+                acc["raw"].append(P >= 0.5)  # the threshold sampler's rule at 0.5 (s3e's prob >= confidence)
                 acc["S"].append(res.scores)
                 acc["X"].append(res.states)
                 acc["T"].append(res.threshold_states)
@@ -361,6 +366,7 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: fl
                     validity_auc=float(curve.mean()),
                     exact_match=M.exact_match(Y, X),
                     hamming_acc=M.hamming_acc(Y, X, keep),
+                    atom_error=1.0 - M.hamming_acc(Y, np.concatenate(acc["raw"])),
                     ll_gap=float(np.concatenate(acc["gap"]).mean()),
                     ms_median=lat.ms_median,
                     ms_p95=lat.ms_p95,

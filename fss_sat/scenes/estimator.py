@@ -4,17 +4,23 @@ Like a VLM told the object names, `ImageEstimator` is told only each object's co
 `SceneLayout`) and what each predicate's role means geometrically. Per image:
 1. the gain is estimated from the floor (the pixels whose chromaticity is the background's),
    and divided out;
-2. every object (and the gripper, and blocksworld's table) is segmented by colour distance
-   to its known colour (all colours in one matrix product), keeping the largest 4-connected
-   component (`scipy.ndimage.label`);
+2. every object (and the robot's steel, and the ground's table) is segmented by colour
+   distance to its known colour (all colours in one matrix product), keeping the largest
+   4-connected component (`scipy.ndimage.label`);
 3. every atom gets a soft margin from geometry, mapped through a sigmoid:
    - standing on a support (`place`, `stack`, `base`): the horizontal overlap with the
      support, and the gap between the item's bottom row and the support's top row;
-   - `held`: the overlap with the gripper and the gap to the gripper's body;
-   - `empty`: minus the strongest `held` margin; `clear`: minus the strongest margin of a
-     block on it or of the block being held.
-An object too small to see (hidden by the gripper, an occluder, or lost to a colour shift)
-gets margins near 0: the estimator says it does not know. Every error comes from the pixels.
+   - `inside`: the item within the container's walls, its bottom on the container's floor;
+   - `held (item)`: the overlap with the gripper and the gap to the gripper's body;
+     `held (item, gripper)`: the overlap with that hand and the gap below it;
+   - `agent`: the robot body's overlap with the region;
+   - `empty`: minus the strongest `held` margin (of that gripper); `clear`: minus the
+     strongest margin of an item on it, in it, or of it being held.
+An atom whose objects are not of the kinds its role needs (`at-robby(ball1)` in an untyped
+domain: a ball is no region of the layout) gets the lowest margin: that is the layout, not the
+state. An object too small to see (hidden by the gripper, an occluder, or lost to a colour
+shift) gets margins near 0: the estimator says it does not know. Every error comes from the
+pixels.
 """
 
 from __future__ import annotations
@@ -27,7 +33,8 @@ import numpy as np
 
 from fss_sat.domain import Task
 from fss_sat.errors import InputError
-from fss_sat.scenes.layout import BACKGROUND, GRIPPER, TABLE, SceneLayout, layout_for
+from fss_sat.scenes.layout import BACKGROUND, GRIPPER, TABLE, SceneLayout, atom_args, layout_for
+from fss_sat.scenes.scene import FLOOR, WALL
 
 P_MIN = 1e-6
 MIN_PIXELS = 6  # fewer pixels than this: the object is not seen
@@ -75,6 +82,34 @@ def _held_margin(item: tuple | None, gripper: tuple | None) -> float:
     return min(10.0 * (_overlap(item, gripper) - 0.5), 1.6 * (2.0 - abs(gap)))
 
 
+def _inside_margin(item: tuple | None, box: tuple | None) -> float:
+    """How clearly `item` is inside the open `box`: columns within its walls, and the item's
+    bottom row on the box's floor (the floor's top row is `FLOOR` rows above the box's bottom;
+    one level deeper is `FLOOR` rows higher, at margin -5)."""
+    if item is None or box is None:
+        return -0.5
+    gap = (box[1] - FLOOR + 1) - (item[1] + 1)
+    inner = (box[0], box[1], box[2] + WALL, box[3] - WALL)
+    return min(10.0 * (_overlap(item, inner) - 0.5), 2.0 * (1.5 - abs(gap)))
+
+
+def _hand_margin(item: tuple | None, hand: tuple | None) -> float:
+    """How clearly `item` hangs from `hand`: columns under the hand, top row just below it."""
+    if hand is None:
+        return 0.0  # the hand unseen: no evidence either way
+    if item is None:
+        return -0.5  # nothing hides an item under a hand: one unseen hangs from no hand
+    gap = item[0] - (hand[1] + 1)
+    return min(10.0 * (_overlap(item, hand) - 0.5), 1.6 * (2.0 - abs(gap)))
+
+
+def _agent_margin(body: tuple | None, region: tuple | None) -> float:
+    """How clearly the robot is at `region`: the share of its body's columns over the region."""
+    if body is None or region is None:
+        return 0.0
+    return 10.0 * (_overlap(body, region) - 0.5)
+
+
 WORKING_SIZE = 1024
 """Images larger than this many pixels on a side are read every k-th pixel (k the smallest
 that brings the longer side to at most this): the estimate depends on relative geometry only."""
@@ -96,7 +131,19 @@ class ImageEstimator:
             raise InputError(f"colour tolerance must be a positive number, got {tolerance!r}")
         self.tolerance = float(tolerance)
         self._roles = {p: r for r, p in self.layout.roles}
-        self._atoms = [(self._roles[f.split("(")[0]], f[f.index("(") + 1 : -1].split(",") if "(" in f else []) for f in task.features]
+        missing = sorted({f.split("(")[0] for f in task.features} - set(self._roles))
+        if missing:
+            raise InputError(f"layout for {task.domain_name}: predicate(s) {', '.join(missing)} have no visual role")
+        self._atoms = [(self._roles[f.split("(")[0]], atom_args(f)) for f in task.features]
+        self._kinds = [self._of_kind(role, args) for role, args in self._atoms]
+
+    def _of_kind(self, role: str, args: list[str]) -> bool:
+        """Whether an atom's objects are of the kinds its role needs (items, regions, grippers)."""
+        L = self.layout
+        items, regions, hands = set(L.items), set(L.regions), set(L.hands)
+        need = {"place": (items, regions), "held": (items, hands), "empty": (hands,), "agent": (regions,),
+                "stack": (items, items | regions), "inside": (items, items), "base": (items,), "clear": (items | regions,)}[role]
+        return all(a in kind for a, kind in zip(args, need))
 
     # ------------------------------------------------------------------ pixels
     def _normalised(self, image: Any) -> np.ndarray:
@@ -137,25 +184,44 @@ class ImageEstimator:
         """The log-odds (margins) per feature for one image."""
         img = self._normalised(image)
         L = self.layout
-        names = (*L.regions, *L.items)
+        names = (*L.regions, *L.items, *L.hands)
         found = self._segment(img, [L.colour(n) for n in names] + [GRIPPER, TABLE])
         seen = dict(zip(names, found))
         gripper = found[len(names)]
-        table = found[len(names) + 1] if L.stacking else None
-        held = {i: _held_margin(seen[i], gripper) for i in L.items}
+        table = found[len(names) + 1] if L.ground else None
+        if L.hands:
+            grip = {(i, h): _hand_margin(seen[i], seen[h]) for i in L.items for h in L.hands}
+            held = {i: max(grip[i, h] for h in L.hands) for i in L.items}
+        else:
+            grip = {}
+            held = {i: _held_margin(seen[i], gripper) for i in L.items}
         z = np.zeros(self.task.n_features)
         for k, (role, args) in enumerate(self._atoms):
-            if role in ("place", "stack"):  # geometry alone: a held item hanging just above looks as if it stood
+            if not self._kinds[k]:
+                z[k] = -Z_MAX
+            elif role in ("place", "stack"):  # geometry alone: a held item hanging just above looks as if it stood
                 z[k] = _rest_margin(seen[args[0]], seen[args[1]])
+            elif role == "inside":
+                z[k] = _inside_margin(seen[args[0]], seen[args[1]])
             elif role == "base":
                 z[k] = _rest_margin(seen[args[0]], table)
             elif role == "held":
-                z[k] = held[args[0]]
+                z[k] = grip[args[0], args[1]] if len(args) == 2 else held[args[0]]
             elif role == "empty":
-                z[k] = -max(held.values(), default=-Z_MAX)
+                if args:
+                    z[k] = -max((grip[i, args[0]] for i in L.items), default=-Z_MAX)
+                else:
+                    z[k] = -max(held.values(), default=-Z_MAX)
+            elif role == "agent":
+                z[k] = _agent_margin(gripper, seen[args[0]])
             elif role == "clear":
-                on_top = [_rest_margin(seen[b], seen[args[0]]) for b in L.items if b != args[0]]
-                z[k] = -max([*on_top, held[args[0]]])
+                x = args[0]
+                evidence = [_rest_margin(seen[b], seen[x]) for b in L.items if b != x]
+                if L.nesting:
+                    evidence += [_inside_margin(seen[b], seen[x]) for b in L.items if b != x]
+                if x in held and L.predicate("held") is not None:
+                    evidence.append(held[x])
+                z[k] = -max(evidence, default=-Z_MAX)
         return np.clip(z, -Z_MAX, Z_MAX)
 
     # ------------------------------------------------------------------ public

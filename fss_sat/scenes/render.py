@@ -1,13 +1,15 @@
 """Render a state as an RGB image (numpy, uint8 `H x W x 3`), deterministic per seed.
 
-Items are coloured shapes (boxes, discs, cones) standing on coloured regions (tables, table
-sections), or blocks stacked in towers on a table (blocksworld); a steel gripper holds at most one item, its jaws covering the
-item's sides. Two variants, as in the seed paper:
+Items are coloured shapes (boxes, discs, cones, open boxes) standing on coloured regions (tables,
+table sections, rooms, pegs), stacked in towers or nested in one another, on a region or the
+ground; a steel robot holds items in its gripper's jaws or under its named hands (where the
+boxes go: `fss_sat.scenes.scene`). Two variants, as in the seed paper:
 - `instruct=False` (the `vision` preset): a held item hangs two to four rows above a support,
   as right after a pick: the grasp is ambiguous in the image;
 - `instruct=True`: a held item is lifted to a fixed place in the air.
 `CameraEffects` then applies per-frame brightness, blur, sensor noise, a grey occluder and a
-look-alike distractor, each drawn from the frame's generator. `save_png` writes the image.
+look-alike distractor, each drawn from the frame's generator (`CAMERA`); `HARD` adds small and
+overlapping items, clutter and uneven light (`fss_sat.scenes.effects`). `save_png` writes the image.
 """
 
 from __future__ import annotations
@@ -22,13 +24,9 @@ import numpy as np
 from fss_sat.domain import Task
 from fss_sat.errors import InputError
 from fss_sat.features import rng_of
-from fss_sat.scenes.layout import BACKGROUND, GRIPPER, TABLE, SceneLayout
-
-ITEM_W, ITEM_H = 10, 12  # tables / realrobot items
-BLOCK = 12  # blocksworld block side
-REGION_W, REGION_H, REGION_GAP = 44, 12, 6
-SLOT = 18  # blocksworld tower slot
-GRIP_TOP = 4  # gripper body's top row
+from fss_sat.scenes.effects import arrange, light
+from fss_sat.scenes.layout import BACKGROUND, SceneLayout
+from fss_sat.scenes.scene import CUP, FLOOR, SHAPES, WALL, canvas_size, scene_boxes
 
 
 @dataclass(frozen=True, slots=True)
@@ -36,129 +34,73 @@ class CameraEffects:
     """Per-frame camera effects: gain uniform in `[1 - brightness, 1 + brightness]`, a 3x3 box
     blur with probability `blur`, Gaussian sensor noise of `noise` grey levels, a grey occluding
     rectangle with probability `occluder`, and with probability `distractor` a box whose colour
-    is an item's, shifted by at most 30 levels, lying on the floor."""
+    is an item's, shifted by at most 30 levels, lying on the floor.
+
+    The rest is off by default (`fss_sat.scenes.effects`): items drawn at a scale uniform in
+    `[1 - shrink, 1]`; each standing item, with probability `overlap`, slid partly in front of
+    its nearest neighbour; up to `clutter` look-alikes of item colours; a gain ramp of up to
+    `gradient` across the frame; a shadow with probability `shadow`; a per-channel colour cast
+    uniform in `[1 - cast, 1 + cast]`."""
 
     brightness: float = 0.0
     blur: float = 0.0
     noise: float = 0.0
     occluder: float = 0.0
     distractor: float = 0.0
+    shrink: float = 0.0
+    overlap: float = 0.0
+    clutter: int = 0
+    gradient: float = 0.0
+    shadow: float = 0.0
+    cast: float = 0.0
 
     def __post_init__(self) -> None:
-        for name in ("brightness", "blur", "occluder", "distractor"):
+        for name in ("brightness", "blur", "occluder", "distractor", "overlap", "shadow"):
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 raise InputError(f"camera effect {name} must lie in [0, 1], got {v}")
         if not 0.0 <= self.noise <= 64.0:
             raise InputError(f"camera noise must lie in [0, 64] grey levels, got {self.noise}")
+        for name, hi in (("shrink", 0.9), ("gradient", 0.9), ("cast", 0.5)):
+            v = getattr(self, name)
+            if not 0.0 <= v <= hi:
+                raise InputError(f"camera effect {name} must lie in [0, {hi}], got {v}")
+        if isinstance(self.clutter, bool) or not isinstance(self.clutter, int) or not 0 <= self.clutter <= 16:
+            raise InputError(f"camera clutter must be a whole number of look-alikes in [0, 16], got {self.clutter!r}")
+
+    @property
+    def rearranges(self) -> bool:
+        """Whether the effects move, shrink or add boxes (`effects.arrange`)."""
+        return self.shrink > 0 or self.overlap > 0 or self.clutter > 0
+
+    @property
+    def relights(self) -> bool:
+        """Whether the effects relight the frame (`effects.light`)."""
+        return self.gradient > 0 or self.shadow > 0 or self.cast > 0
 
 
 CLEAN = CameraEffects()
 CAMERA = CameraEffects(brightness=0.2, blur=0.5, noise=6.0, occluder=0.3, distractor=0.3)
+#: CAMERA, blurred always, with small and overlapping items, clutter and uneven light: tuned so
+#: that the zero-shot estimator's errors reach the seed paper's level on tables (docs/vision.md)
+HARD = CameraEffects(brightness=0.2, blur=1.0, noise=6.0, occluder=0.3, distractor=0.3, shrink=0.6, overlap=1.0,
+                     clutter=8, gradient=0.1, shadow=0.15, cast=0.03)
 
 Box = tuple  # (y0, y1, x0, x1 (exclusive), colour) or the same plus a shape from SHAPES
-SHAPES = ("box", "disc", "cone")  # items of tables-like domains cycle through them; blocks are boxes
-
-
-def canvas_size(layout: SceneLayout) -> tuple[int, int]:
-    """(height, width) of the layout's images."""
-    if layout.stacking:
-        n = len(layout.items)
-        return 40 + BLOCK * (n + 1), 12 + SLOT * max(n, 2)
-    return 96, 12 + len(layout.regions) * (REGION_W + REGION_GAP)
-
-
-def _args(atom: str) -> list[str]:
-    return atom[atom.index("(") + 1 : -1].split(",") if "(" in atom else []
-
-
-def _true(task: Task, layout: SceneLayout, bits: np.ndarray, role: str) -> list[list[str]]:
-    pred = layout.predicate(role)
-    return [] if pred is None else [_args(f) for f, b in zip(task.features, bits) if b and f.split("(")[0] == pred]
-
-
-def scene_boxes(task: Task, layout: SceneLayout, bits: np.ndarray, rng: np.random.Generator, *, instruct: bool) -> list[Box]:
-    """The boxes to draw, back to front, for a valid state `bits`; `InputError` when the state
-    cannot be drawn (an item in two places, a tower with a cycle, two items held)."""
-    H, W = canvas_size(layout)
-    held = [a[0] for a in _true(task, layout, bits, "held")]
-    if len(held) > 1:
-        raise InputError(f"cannot draw a state holding {len(held)} items at once ({', '.join(held)})")
-    boxes: list[Box] = []
-    tops: list[tuple[int, int, int]] = []  # (top row, x0, x1) of supports a held item may hover over
-    if layout.stacking:
-        table_top = H - 14
-        boxes.append((table_top, table_top + 10, 0, W, TABLE))
-        above: dict[str, str] = {}
-        for a, b in _true(task, layout, bits, "stack"):
-            if b in above or a in above.values():
-                raise InputError(f"cannot draw two blocks on {b} or {a} on two blocks")
-            above[b] = a
-        bases = [a[0] for a in _true(task, layout, bits, "base")]
-        slots = rng.permutation(len(layout.items))
-        placed: set[str] = set()
-        for t, base in enumerate(bases):
-            x = 6 + int(slots[t]) * SLOT + int(rng.integers(-2, 3))
-            y, block = table_top, base
-            while block is not None:
-                if block in placed:
-                    raise InputError(f"cannot draw a tower through {block} twice (a cycle)")
-                placed.add(block)
-                boxes.append((y - BLOCK, y, x, x + BLOCK, layout.colour(block)))
-                y -= BLOCK
-                block = above.get(block)
-            tops.append((y, x, x + BLOCK))
-        missing = [b for b in layout.items if b not in placed and b not in held]
-        if missing:
-            raise InputError(f"cannot draw block {missing[0]}: it is neither on the table, on a block nor held")
-        iw, ih = BLOCK, BLOCK
-    else:
-        y_top = 70
-        where: dict[str, list[str]] = {}
-        for item, region in _true(task, layout, bits, "place"):
-            where.setdefault(region, []).append(item)
-        seen: set[str] = set()
-        for k, region in enumerate(layout.regions):
-            x0 = 6 + k * (REGION_W + REGION_GAP)
-            boxes.append((y_top, y_top + REGION_H, x0, x0 + REGION_W, layout.colour(region)))
-            tops.append((y_top, x0, x0 + REGION_W))
-        for k, region in enumerate(layout.regions):
-            x0 = 6 + k * (REGION_W + REGION_GAP)
-            items = where.get(region, [])
-            for j, item in enumerate(items):
-                if item in seen:
-                    raise InputError(f"cannot draw {item} in two places")
-                seen.add(item)
-                cx = x0 + (j + 0.5) * REGION_W / len(items) + rng.uniform(-2, 2)
-                xi = int(round(min(max(cx - ITEM_W / 2, x0), x0 + REGION_W - ITEM_W)))
-                boxes.append((y_top - ITEM_H, y_top, xi, xi + ITEM_W, layout.colour(item), _shape(layout, item)))
-        iw, ih = ITEM_W, ITEM_H
-    if held:
-        x, y = W // 2 - iw // 2, GRIP_TOP + 6  # instruct: lifted to a fixed place in the air
-        if not instruct and tops:  # just above a support, as right after the pick
-            top, x0, x1 = tops[int(rng.integers(0, len(tops)))]
-            x = int(rng.integers(x0, max(x0 + 1, x1 - iw + 1)))
-            y = top - ih - int(rng.integers(2, 5))  # 2-4 rows above: the contact margin is near 0
-        boxes.append((y, y + ih, x, x + iw, layout.colour(held[0]), "box" if layout.stacking else _shape(layout, held[0])))
-        boxes.extend(_gripper(y - 6, x - 3, iw + 6, ih))
-    else:
-        x = int(rng.integers(6, max(7, W - 22))) if not instruct else W // 2 - 8
-        boxes.extend(_gripper(GRIP_TOP, x, 16, 0))
-    return boxes
-
-
-def _shape(layout: SceneLayout, item: str) -> str:
-    return SHAPES[layout.items.index(item) % len(SHAPES)]
 
 
 def _paint(img: np.ndarray, y0: int, y1: int, x0: int, x1: int, colour: tuple, shape: str = "box") -> None:
-    """Fill a box, or the disc or cone (apex up, base on the bottom row) inscribed in it."""
+    """Fill a box, or the disc, cone (apex up, base on the bottom row) or cup (open box) inscribed in it."""
     H, W = img.shape[:2]
     ya, yb, xa, xb = max(0, y0), min(H, y1), max(0, x0), min(W, x1)
     if ya >= yb or xa >= xb:
         return
     if shape == "box":
         img[ya:yb, xa:xb] = colour
+        return
+    if shape == CUP:  # an open box: two walls and a floor
+        for b in ((y0, y1, x0, x0 + WALL), (y0, y1, x1 - WALL, x1), (y1 - FLOOR, y1, x0, x1)):
+            _paint(img, *b, colour)
         return
     h, w = y1 - y0, x1 - x0
     yy, xx = np.mgrid[ya - y0 : yb - y0, xa - x0 : xb - x0] + 0.5
@@ -167,17 +109,6 @@ def _paint(img: np.ndarray, y0: int, y1: int, x0: int, x1: int, colour: tuple, s
     else:  # cone: width grows from the apex at the top to the full box at the bottom
         mask = np.abs(xx - w / 2) <= (yy / h) * (w / 2) + 0.5
     img[ya:yb, xa:xb][mask] = colour
-
-
-def _gripper(y: int, x: int, width: int, grip: int) -> list[Box]:
-    """Body (6 rows) and two jaws (5 columns wide) reaching `grip * 2 / 3` rows below the
-    body, or 6 rows when empty; the jaws cover two outer columns on each side of a held item."""
-    reach = max(6, grip * 2 // 3)
-    return [
-        (y, y + 6, x, x + width, GRIPPER),
-        (y + 6, y + 6 + reach, x, x + 5, GRIPPER),
-        (y + 6, y + 6 + reach, x + width - 5, x + width, GRIPPER),
-    ]
 
 
 def render_state(
@@ -198,6 +129,8 @@ def render_state(
     img = np.empty((H, W, 3), dtype=np.float64)
     img[:] = BACKGROUND
     boxes = scene_boxes(task, layout, row, rng, instruct=instruct)
+    if effects.rearranges:  # off in CLEAN and CAMERA: they draw nothing more from the generator
+        boxes = arrange(boxes, layout, effects, rng, H, W, SHAPES)
     if rng.random() < effects.distractor and layout.items:
         base = np.asarray(layout.colour(layout.items[int(rng.integers(0, len(layout.items)))]), dtype=float)
         colour = tuple(int(v) for v in np.clip(base + rng.integers(-30, 31, 3), 0, 255))
@@ -212,6 +145,8 @@ def render_state(
         _paint(img, *box)
     gain = 1.0 + rng.uniform(-effects.brightness, effects.brightness)
     img *= gain
+    if effects.relights:
+        img = light(img, effects, rng)
     if rng.random() < effects.blur:
         pad = np.pad(img, ((1, 1), (1, 1), (0, 0)), mode="edge")
         img = sum(pad[dy : dy + H, dx : dx + W] for dy in range(3) for dx in range(3)) / 9.0
