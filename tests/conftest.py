@@ -106,3 +106,22 @@ def pytest_collection_finish(session) -> None:
 def tmp(tmp_path: Path) -> Path:
     return tmp_path
 
+
+
+def assert_renders_per_seed(task, layout, states, effects, instruct: bool, frame: int) -> list:
+    """Rendering `states` twice from seed 7 gives the same bytes, seed 8 other bytes, and frame
+    `frame` alone (from the generator seeded [7, frame]) the bytes it has in the batch; returns
+    the seed-7 images."""
+    import numpy as np
+
+    from fss_sat.scenes import render_state, render_states
+
+    a = render_states(task, layout, states, effects=effects, instruct=instruct, seed=7)
+    b = render_states(task, layout, states, effects=effects, instruct=instruct, seed=7)
+    c = render_states(task, layout, states, effects=effects, instruct=instruct, seed=8)
+    assert all(x.tobytes() == y.tobytes() for x, y in zip(a, b))
+    assert any(x.tobytes() != z.tobytes() for x, z in zip(a, c))
+    alone = render_state(task, layout, states[frame], effects=effects, instruct=instruct,
+                         random_state=np.random.default_rng([7, frame]))
+    assert alone.tobytes() == a[frame].tobytes()
+    return a

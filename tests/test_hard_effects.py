@@ -11,7 +11,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from conftest import problem_paths, run_cli, task
+from conftest import assert_renders_per_seed, problem_paths, run_cli, task
 
 from fss_sat.errors import InputError
 from fss_sat.evaluation import metrics as M
@@ -107,13 +107,7 @@ def test_hard_is_deterministic_per_seed():
     t = task("tables", "p03")
     S = random_walk(t, 20, random_state=1).states
     L = layout_for(t)
-    a = render_states(t, L, S, effects=HARD, instruct=False, seed=7)
-    b = render_states(t, L, S, effects=HARD, instruct=False, seed=7)
-    c = render_states(t, L, S, effects=HARD, instruct=False, seed=8)
-    assert all(x.tobytes() == y.tobytes() for x, y in zip(a, b))
-    assert any(x.tobytes() != z.tobytes() for x, z in zip(a, c))
-    alone = render_state(t, L, S[4], effects=HARD, instruct=False, random_state=np.random.default_rng([7, 4]))
-    assert alone.tobytes() == a[4].tobytes()
+    assert_renders_per_seed(t, L, S, HARD, False, 4)
 
 
 @pytest.mark.parametrize("kwargs,match", [

@@ -12,7 +12,7 @@ import re
 
 import numpy as np
 import pytest
-from conftest import ROOT, run_cli, task
+from conftest import ROOT, assert_renders_per_seed, run_cli, task
 
 from fss_sat import StateSpace, load_task
 from fss_sat.errors import InputError
@@ -74,13 +74,7 @@ def test_new_layouts_are_byte_identical_per_seed(domain):
     L = layout_for(t)
     S = sample(t, 12)
     for instruct in (True, False):
-        a = render_states(t, L, S, effects=CAMERA, instruct=instruct, seed=7)
-        b = render_states(t, L, S, effects=CAMERA, instruct=instruct, seed=7)
-        c = render_states(t, L, S, effects=CAMERA, instruct=instruct, seed=8)
-        assert all(x.tobytes() == y.tobytes() for x, y in zip(a, b))
-        assert any(x.tobytes() != z.tobytes() for x, z in zip(a, c))
-        alone = render_state(t, L, S[5], effects=CAMERA, instruct=instruct, random_state=np.random.default_rng([7, 5]))
-        assert alone.tobytes() == a[5].tobytes()
+        assert_renders_per_seed(t, L, S, CAMERA, instruct, 5)
     assert layout_for(t) == L  # the layout itself is a function of the task
 
 

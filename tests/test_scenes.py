@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import problem_paths, run_cli, slow_unless, task
+from conftest import assert_renders_per_seed, problem_paths, run_cli, slow_unless, task
 from PIL import Image
 
 from fss_sat.errors import InputError
@@ -41,15 +41,9 @@ def walk(domain, problem, n=150, seed=1):
 def test_rendering_is_byte_identical_per_seed(instruct):
     t, S = walk("tables", "p03", 20)
     L = layout_for(t)
-    a = render_states(t, L, S, effects=CAMERA, instruct=instruct, seed=7)
-    b = render_states(t, L, S, effects=CAMERA, instruct=instruct, seed=7)
-    c = render_states(t, L, S, effects=CAMERA, instruct=instruct, seed=8)
-    assert all(x.tobytes() == y.tobytes() for x, y in zip(a, b))
-    assert any(x.tobytes() != z.tobytes() for x, z in zip(a, c))
-    assert a[0].dtype == np.uint8 and a[0].ndim == 3
     # frame k is drawn from the generator seeded [seed, k]: it does not depend on the other frames
-    alone = render_state(t, L, S[5], effects=CAMERA, instruct=instruct, random_state=np.random.default_rng([7, 5]))
-    assert alone.tobytes() == a[5].tobytes()
+    a = assert_renders_per_seed(t, L, S, CAMERA, instruct, 5)
+    assert a[0].dtype == np.uint8 and a[0].ndim == 3
 
 
 @pytest.mark.parametrize("domain,problem", slow_unless(PROBLEMS, [("blocksworld", "p05")]))

@@ -75,6 +75,41 @@ def build_mlp(n_features: int, cfg: NeuralConfig):
     return ResidualMLP()
 
 
+def train_early_stopping(net, opt, loss_fn, X, T, train_idx: np.ndarray, val_idx: np.ndarray, cfg: Any, gen) -> list[float]:
+    """Mini-batch training of `net` on rows `train_idx` of `X`, `T`, shuffled by `gen` each epoch,
+    for at most `cfg.epochs` epochs (`cfg.batch_size` rows a step), stopping once the loss on rows
+    `val_idx` has not improved for `cfg.patience` epochs; `net` ends with its best epoch's weights,
+    in eval mode. Returns the validation loss per epoch. Shared by `NeuralSampler` and the learned
+    image estimator (`fss_sat.scenes.learned`)."""
+    torch = _torch()
+    best, best_state, since = float("inf"), None, 0
+    history: list[float] = []
+    for _epoch in range(cfg.epochs):
+        net.train()
+        order = train_idx[torch.randperm(len(train_idx), generator=gen).numpy()]
+        for lo in range(0, len(order), cfg.batch_size):
+            idx = order[lo : lo + cfg.batch_size]
+            opt.zero_grad()
+            loss = loss_fn(net(X[idx]), T[idx])
+            loss.backward()
+            opt.step()
+        net.eval()
+        with torch.no_grad():
+            v = float(loss_fn(net(X[val_idx]), T[val_idx]))
+        history.append(v)
+        if v < best - 1e-6:
+            best, since = v, 0
+            best_state = {k: t.detach().clone() for k, t in net.state_dict().items()}
+        else:
+            since += 1
+            if since >= cfg.patience:
+                break
+    if best_state is not None:
+        net.load_state_dict(best_state)
+    net.eval()
+    return history
+
+
 class ConstrainedLogLikelihood:
     """Exact `log P(y | logits, valid)` over a reachable-state bit matrix, batched and differentiable.
 
@@ -148,31 +183,7 @@ class NeuralSampler(Sampler):
         net = build_mlp(self.task.n_features, cfg).to(cfg.device)
         opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
         loss_fn = self._loss(cfg)
-        best, best_state, since = float("inf"), None, 0
-        history = []
-        for _epoch in range(cfg.epochs):
-            net.train()
-            order = tr[torch.randperm(len(tr), generator=gen).numpy()]
-            for lo in range(0, len(order), cfg.batch_size):
-                idx = order[lo : lo + cfg.batch_size]
-                opt.zero_grad()
-                loss = loss_fn(net(X[idx]), T[idx])
-                loss.backward()
-                opt.step()
-            net.eval()
-            with torch.no_grad():
-                v = float(loss_fn(net(X[val]), T[val]))
-            history.append(v)
-            if v < best - 1e-6:
-                best, since = v, 0
-                best_state = {k: t.detach().clone() for k, t in net.state_dict().items()}
-            else:
-                since += 1
-                if since >= cfg.patience:
-                    break
-        if best_state is not None:
-            net.load_state_dict(best_state)
-        net.eval()
+        history = train_early_stopping(net, opt, loss_fn, X, T, tr, val, cfg, gen)
         self.config_ = cfg
         self.net_ = net
         self.history_ = history

@@ -41,6 +41,22 @@ MIN_PIXELS = 6  # fewer pixels than this: the object is not seen
 Z_MAX = 8.0
 
 
+def image_batch(images: Any) -> list:
+    """`images` as a list of images: one image (an `H x W x 3` array, a grayscale `H x W` array or
+    a PIL image) becomes a batch of one; `InputError` for None, text or a non-sequence."""
+    if images is None or isinstance(images, (str, bytes)):
+        raise InputError(f"images must be an image (H x W x 3 uint8 array or PIL image) or a sequence of them, "
+                         f"got {type(images).__name__}")
+    if isinstance(images, np.ndarray) and images.ndim == 2:
+        return [images]  # one grayscale image, not a batch of rows
+    if _is_image(images):
+        return [images]
+    try:
+        return list(images)
+    except TypeError:
+        raise InputError(f"images must be an image or a sequence of images, got {type(images).__name__}") from None
+
+
 def _bbox(mask: np.ndarray) -> tuple[int, int, int, int, int] | None:
     """(y0, y1, x0, x1, pixels) of the largest 4-connected component (inclusive bounds)."""
     from scipy import ndimage
@@ -227,18 +243,7 @@ class ImageEstimator:
     # ------------------------------------------------------------------ public
     def estimate_probabilities(self, images: Any) -> np.ndarray:
         """Probabilities `N x F` (feature order) for one image or a sequence of images."""
-        if images is None or isinstance(images, (str, bytes)):
-            raise InputError(f"images must be an image (H x W x 3 uint8 array or PIL image) or a sequence of them, "
-                             f"got {type(images).__name__}")
-        if isinstance(images, np.ndarray) and images.ndim == 2:
-            images = [images]  # one grayscale image, not a batch of rows
-        if _is_image(images):
-            batch = [images]
-        else:
-            try:
-                batch = list(images)
-            except TypeError:
-                raise InputError(f"images must be an image or a sequence of images, got {type(images).__name__}") from None
+        batch = image_batch(images)
         out = np.empty((len(batch), self.task.n_features))
         for r, image in enumerate(batch):
             try:

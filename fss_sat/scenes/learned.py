@@ -25,7 +25,7 @@ import numpy as np
 
 from fss_sat.domain import Task
 from fss_sat.errors import InputError
-from fss_sat.scenes.estimator import P_MIN, _is_image
+from fss_sat.scenes.estimator import P_MIN, image_batch
 from fss_sat.scenes.layout import SceneLayout, layout_for
 from fss_sat.scenes.render import CAMERA, CameraEffects, render_states
 
@@ -209,31 +209,9 @@ class LearnedImageEstimator:
         val, tr = perm[:n_val], perm[n_val:]
         net = build_cnn(task.n_features, cfg)
         opt = torch.optim.Adam(net.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
-        bce = torch.nn.BCEWithLogitsLoss()
-        best, best_state, since, history = float("inf"), None, 0, []
-        for _epoch in range(cfg.epochs):
-            net.train()
-            order = tr[torch.randperm(len(tr), generator=gen).numpy()]
-            for lo in range(0, len(order), cfg.batch_size):
-                idx = order[lo : lo + cfg.batch_size]
-                opt.zero_grad()
-                loss = bce(net(X_all[idx]), T_all[idx])
-                loss.backward()
-                opt.step()
-            net.eval()
-            with torch.no_grad():
-                v = float(bce(net(X_all[val]), T_all[val]))
-            history.append(v)
-            if v < best - 1e-6:
-                best, since = v, 0
-                best_state = {k: t.detach().clone() for k, t in net.state_dict().items()}
-            else:
-                since += 1
-                if since >= cfg.patience:
-                    break
-        if best_state is not None:
-            net.load_state_dict(best_state)
-        net.eval()
+        from fss_sat.samplers.neural import train_early_stopping
+
+        history = train_early_stopping(net, opt, torch.nn.BCEWithLogitsLoss(), X_all, T_all, tr, val, cfg, gen)
         distinct = np.unique(S, axis=0)
         return cls(task, layout, net, config=cfg, image_shape=shape, effects=effects, instruct=bool(instruct), seed=int(seed),
                    render_seed=render_seed, train_states=distinct, history=tuple(history))
@@ -265,18 +243,7 @@ class LearnedImageEstimator:
     def logits(self, images: Any) -> np.ndarray:
         """The CNN's log-odds `N x F` for one image or a sequence of images."""
         torch = _torch()
-        if images is None or isinstance(images, (str, bytes)):
-            raise InputError(f"images must be an image (H x W x 3 uint8 array or PIL image) or a sequence of them, "
-                             f"got {type(images).__name__}")
-        if isinstance(images, np.ndarray) and images.ndim == 2:
-            images = [images]  # one grayscale image, not a batch of rows
-        if _is_image(images):
-            batch = [images]
-        else:
-            try:
-                batch = list(images)
-            except TypeError:
-                raise InputError(f"images must be an image or a sequence of images, got {type(images).__name__}") from None
+        batch = image_batch(images)
         arrs = []
         for r, image in enumerate(batch):
             try:
