@@ -156,6 +156,11 @@ class _Vectorised:
         self.grouped = np.argsort(first, kind="stable")  # actions by first anchor
         self.cols, self.gstart, self.gsize = np.unique(first[self.grouped], return_index=True, return_counts=True)
         self.second = np.fromiter((q for _, q in pairs), dtype=np.int64, count=len(acts))
+        # an anchor's bit read straight from the packed words (word `c // 64`, bit `c % 64`); the
+        # always-true column F reads the extra all-ones word W that `successors` appends
+        self.col_word, self.col_bit = self._bit_of(self.cols)
+        self.sec_word, self.sec_bit = self._bit_of(self.second)
+        self.has_cond = bool(any(a.cond for a in acts))
         pre = mask_words([a.pre_pos for a in acts], n_words)
         neg = mask_words([a.pre_neg for a in acts], n_words)
         self.pre_cols = [np.ascontiguousarray(pre[:, k]) for k in range(n_words)]
@@ -171,28 +176,40 @@ class _Vectorised:
         self.eadd = mask_words([e.add for e in effects], n_words)
         self.edel = mask_words([e.delete for e in effects], n_words)
 
+    def _bit_of(self, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        import numpy as np
+
+        word = np.where(cols >= self.F, self.W, cols // 64)
+        return word, (cols % 64).astype(np.uint64)
+
     def successors(self, words: np.ndarray) -> np.ndarray:
         import numpy as np
 
         F = self.F
         out = [np.zeros((0, self.W), dtype=np.uint64)]
         step = max(1, _CELLS // (F + 2))
+        one = np.uint64(1)
         for lo in range(0, words.shape[0], step):
             w = words[lo : lo + step]
-            B = np.empty((w.shape[0], F + 2), dtype=bool)
-            B[:, :F] = unpack_rows(w, F)
-            B[:, F] = True
-            B[:, F + 1] = False
-            rr, kk = np.nonzero(B[:, self.cols])
+            wx = np.empty((w.shape[0], self.W + 1), dtype=np.uint64)  # the words and one all-ones word
+            wx[:, : self.W] = w
+            wx[:, self.W] = ~np.uint64(0)
+            B = None
+            if self.has_cond:  # conditions read bool rows
+                B = np.empty((w.shape[0], F + 2), dtype=bool)
+                B[:, :F] = unpack_rows(w, F)
+                B[:, F] = True
+                B[:, F + 1] = False
+            rr, kk = np.nonzero((wx[:, self.col_word] >> self.col_bit) & one)
             r = np.repeat(rr, self.gsize[kk])
             a = self.grouped[_ranges(self.gstart[kk], self.gsize[kk])]
-            hold = B[r, self.second[a]]  # the second anchor, before the word-by-word tests
+            hold = ((wx[r, self.sec_word[a]] >> self.sec_bit[a]) & one).astype(bool)  # the second anchor first
             r, a = r[hold], a[hold]
             for plo in range(0, r.size, _PAIRS):
                 out.append(self._apply(w, B, r[plo : plo + _PAIRS], a[plo : plo + _PAIRS]))
         return np.concatenate(out)
 
-    def _apply(self, w: np.ndarray, B: np.ndarray, r: np.ndarray, a: np.ndarray) -> np.ndarray:
+    def _apply(self, w: np.ndarray, B: np.ndarray | None, r: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Successors of the applicable (row, action) pairs among `r`, `a`."""
         import numpy as np
 
@@ -205,7 +222,7 @@ class _Vectorised:
         r, a = r[ok], a[ok]
         succ = (w[r] & self.keep[a]) | self.add[a]
         cond = np.flatnonzero(self.n_cond[a])
-        if cond.size:
+        if cond.size and B is not None:
             counts = self.n_cond[a[cond]]
             for clo, chi in _slices(counts, _PAIRS):
                 p = cond[clo:chi]
