@@ -95,7 +95,8 @@ def test_from_pddl_gives_valid_states_over_every_s3e_atom(domain, problem):
     result = ce.estimate(scene(0))
     assert isinstance(result, ConstrainedEstimate) and result.state == ce(scene(0))
     assert list(result.probabilities) == list(t.features) and result.confidence == 0.5
-    assert result.predictions.probabilities() == est.estimate(scene(0)).probabilities()
+    assert result.predictions.probabilities() == est.estimate(scene(0), predicates=result.asked).probabilities()
+    assert result.state == ce.estimate(scene(0), predicates=est.predicates).state  # asking everything: the same state
 
 
 def test_heavy_noise_breaks_thresholding_but_never_the_constrained_state():
@@ -180,7 +181,7 @@ def test_abstaining_answers_are_the_prior():
     ce = ConstrainedEstimator(est)
     with pytest.warns(UserWarning, match="no answer"):
         result = ce.estimate(scene(0))
-    assert {f for f, p in result.probabilities.items() if p == 0.5} == abstain
+    assert {f for f, p in result.probabilities.items() if p == 0.5} == abstain | set(result.skipped)
     assert valid("blocksworld", "p03", result.state)
 
 
@@ -301,7 +302,7 @@ def test_estimate_averaged_and_estimate_probabilities():
     ce = ConstrainedEstimator(est)
     scenes = [scene(i) for i in range(3)]
     result = ce.estimate_averaged(scenes)
-    assert result.predictions.probabilities() == est.estimate_averaged(scenes).probabilities()
+    assert result.predictions.probabilities() == est.estimate_averaged(scenes, predicates=result.asked).probabilities()
     assert valid("blocksworld", "p03", result.state)
     assert ce.estimate_probabilities(scenes[0]) == est.estimate(scenes[0]).probabilities()
     with pytest.raises(InputError, match="at least one scene"):

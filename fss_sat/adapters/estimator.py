@@ -44,13 +44,23 @@ class ConstrainedEstimate:
     the state); `probabilities`: P(true) per feature as the sampler saw
     it (canonical order; unqueried or abstaining atoms are 0.5); `predictions`: the s3e
     `PredictionSet` (calibrated when a calibrator was passed; None for old-style estimators);
-    `confidence`: the threshold prior used.
+    `confidence`: the threshold prior used; `asked`: the predicates the estimator was asked
+    about (None for an old-style estimator, which answers every atom itself); `skipped`: the
+    estimator's predicates left unasked because the domain already settles them (static atoms,
+    atoms the hard constraints force, derived atoms).
     """
 
     state: dict[str, bool]
     probabilities: dict[str, float]
     predictions: PredictionSet | None
     confidence: float
+    asked: tuple[str, ...] | None = None
+    skipped: tuple[str, ...] = ()
+
+    @property
+    def prompts_saved(self) -> int:
+        """Prompts not sent: the predicates in `skipped`."""
+        return len(self.skipped)
 
     @property
     def flipped(self) -> tuple[str, ...]:
@@ -119,6 +129,8 @@ class ConstrainedEstimator:
         self.sampler = sampler
         self._derived: dict[float, Any] = {}
         self._up: Any = None
+        self._plan: tuple[tuple[str, ...], tuple[str, ...]] | None = None  # (open, known) predicates
+        self._circuit: Any = None
 
     @property
     def task(self) -> Task:
@@ -163,6 +175,29 @@ class ConstrainedEstimator:
             self._derived[t] = with_threshold(base, t)
         return self._derived[t]
 
+    def known_predicates(self) -> tuple[str, ...]:
+        """The estimator's predicates the domain settles, which `estimate` does not ask by
+        default: static atoms, derived atoms, and features the sampler's hard constraints force
+        (`Sampler.fixed_features`: none for a sampler that does not enforce them)."""
+        return self._query_plan()[1]
+
+    def open_predicates(self) -> tuple[str, ...]:
+        """The estimator's predicates `estimate` asks by default (the others are known)."""
+        return self._query_plan()[0]
+
+    def _query_plan(self) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        plan = self._plan
+        if plan is None:
+            task = self.task
+            fixed = self.sampler.fixed_features() if callable(getattr(self.sampler, "fixed_features", None)) else None
+            forced = set() if fixed is None else {task.features[i] for i in np.flatnonzero(fixed[0] | fixed[1])}
+            open_, known = [], []
+            for name in self.predicates:
+                k = _key(name)
+                (known if k in forced or k not in task.index else open_).append(name)
+            plan = self._plan = (tuple(open_), tuple(known))
+        return plan
+
     def _derived_values(self, bits: np.ndarray) -> dict[str, bool]:
         """Each ground derived atom's value in the state `bits` (its DNF over the features)."""
         from fss_sat.domain.dnf import holds
@@ -172,15 +207,26 @@ class ConstrainedEstimator:
 
     # ------------------------------------------------------------- estimation
     def _constrain(
-        self, probs: Mapping[str, float | None], predictions: Any, confidence: float | None
+        self, probs: Mapping[str, float | None], predictions: Any, confidence: float | None,
+        asked: Sequence[str] | None = None,
     ) -> ConstrainedEstimate:
         task = self.task
         t = _check_confidence(self.confidence if confidence is None else confidence)
         row = probs_from_dict(task, probs, missing="prior")
         bits = self.sampler_for(t).predict(row[None, :])[0]
-        values = {**state_to_dict(task, bits), **self._static, **self._derived_values(bits)}
-        state = {out: values[k] for k, out in self._keys.items()}
-        return ConstrainedEstimate(state, dict(zip(task.features, row.tolist())), predictions, t)
+        skipped: tuple[str, ...] = ()
+        if asked is not None:
+            chosen = set(asked)
+            skipped = tuple(p for p in self.known_predicates() if p not in chosen)
+        return ConstrainedEstimate(
+            self._full_state(bits), dict(zip(task.features, row.tolist())), predictions, t,
+            None if asked is None else tuple(asked), skipped,
+        )
+
+    def _full_state(self, bits: np.ndarray) -> dict[str, bool]:
+        """Every output key's value: the features' `bits`, the statics, the derived atoms."""
+        values = {**state_to_dict(self.task, bits), **self._static, **self._derived_values(bits)}
+        return {out: values[k] for k, out in self._keys.items()}
 
     def _s3e_kwargs(self, method: str, predicates: Sequence[str] | None, calibrator: Any,
                     keep_raw: bool, inference_kwargs: Mapping[str, Any] | None, extra: dict[str, Any]) -> dict[str, Any]:
@@ -210,15 +256,18 @@ class ConstrainedEstimator:
                  confidence: float | None = None, **kwargs: Any) -> ConstrainedEstimate:
         """s3e's `estimate` (the keyword arguments pass through), then the constrained state.
 
-        Atoms left out by `predicates=` are the prior (p = 0.5); old-style estimators take no
-        keyword arguments but `confidence`.
+        By default only `open_predicates()` are asked: the domain settles the rest
+        (`known_predicates()`, reported in `skipped`), and the state is the one asking every
+        predicate gives. Atoms left out by `predicates=` are the prior (p = 0.5); old-style
+        estimators take no keyword arguments but `confidence`, and answer every atom.
         """
         kw = self._s3e_kwargs("estimate", predicates, calibrator, keep_raw, inference_kwargs, kwargs)
         if not self._s3e:
             return self._constrain(self.estimator.estimate_probabilities(images), None, confidence)
         self._check_problem()
+        kw.setdefault("predicates", list(self.open_predicates()))
         predictions = self.estimator.estimate(images, **kw)
-        return self._constrain(predictions.probabilities(), predictions, confidence)
+        return self._constrain(predictions.probabilities(), predictions, confidence, kw["predicates"])
 
     def estimate_averaged(self, scenes: Iterable[Any], *, predicates: Sequence[str] | None = None,
                           calibrator: Any = None, keep_raw: bool = False,
@@ -226,7 +275,8 @@ class ConstrainedEstimator:
                           **kwargs: Any) -> ConstrainedEstimate:
         """s3e's `estimate_averaged` (masses averaged over scenes), then the constrained state.
 
-        Old-style estimators: the mean of their probabilities (`None` or absent: 0.5).
+        Asks `open_predicates()` by default, as `estimate` does. Old-style estimators: the mean
+        of their probabilities (`None` or absent: 0.5).
         """
         scenes = list(scenes)
         if not scenes:
@@ -234,14 +284,39 @@ class ConstrainedEstimator:
         kw = self._s3e_kwargs("estimate_averaged", predicates, calibrator, keep_raw, inference_kwargs, kwargs)
         if self._s3e:
             self._check_problem()
+            kw.setdefault("predicates", list(self.open_predicates()))
             if callable(getattr(self.estimator, "estimate_averaged", None)):
                 predictions = self.estimator.estimate_averaged(scenes, **kw)
             else:
                 sets = [self.estimator.estimate(s, **kw) for s in scenes]
                 predictions = type(sets[0]).average(sets)
-            return self._constrain(predictions.probabilities(), predictions, confidence)
+            return self._constrain(predictions.probabilities(), predictions, confidence, kw["predicates"])
         rows = [probs_from_dict(self.task, self.estimator.estimate_probabilities(s), missing="prior") for s in scenes]
         return self._constrain(dict(zip(self.task.features, np.mean(rows, axis=0).tolist())), None, confidence)
+
+    def estimate_active(self, images: Any, *, target: float = 0.95, budget: int | None = None,
+                        policy: str = "eig", observation: Any = None, batch: int = 1, samples: int = 128,
+                        random_state: int | None = 0, confidence: float | None = None,
+                        calibrator: Any = None, inference_kwargs: Mapping[str, Any] | None = None) -> Any:
+        """Ask the open predicates one at a time (`batch` per question), each chosen from the
+        constrained posterior given the answers so far, until the answers left are unlikely to
+        change the state: an `ActiveEstimate` (`fss_sat.querying` has the method).
+
+        `target`: stop once the estimated probability that asking every open predicate would
+        give the same state reaches it (1.0: ask until `budget` or all are asked); `budget`: at
+        most this many predicates; `policy`: "eig" (expected information gain on the decoded
+        state) or "uncertainty" (the constrained marginal closest to 1/2); `observation`: the
+        VLM's `ObservationModel` (default: `ObservationModel()`; fit one to calibration data);
+        `samples`: posterior draws per question; `random_state`: seeds those draws. Needs an s3e
+        estimator and a task the circuit compiles.
+        """
+        from fss_sat.adapters.active import estimate_active
+
+        kw = self._s3e_kwargs("estimate_active", None, calibrator, False, inference_kwargs, {})
+        return estimate_active(
+            self, images, target=target, budget=budget, policy=policy, observation=observation, batch=batch,
+            samples=samples, random_state=random_state, confidence=confidence, s3e_kwargs=kw,
+        )
 
     def _check_problem(self) -> None:
         if self._pddl is not None and getattr(self.estimator, "problem_pddl", None) not in (None, self._pddl[1]):

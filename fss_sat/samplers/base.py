@@ -168,6 +168,13 @@ class Sampler:
     def sample(self, P: np.ndarray, n: int = 1, random_state: Any = None) -> np.ndarray:
         raise InputError(f"{type(self).__name__} does not sample from a constrained posterior")
 
+    def fixed_features(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(dead, constant): bool masks of the features false / true in every state this sampler
+        can return, so that no answer about them changes its output (an estimator need not ask
+        them). None, the default: the sampler does not enforce the hard constraints, and every
+        answer can matter."""
+        return None
+
     # -- shared --------------------------------------------------------------
     #: True for samplers that cannot fit without training data (they raise NotFittedError);
     #: the others fit themselves with defaults (e.g. BFS-reachable states) on first use.

@@ -167,6 +167,16 @@ class CompiledSampler(Sampler):
         self._record(samples_exact_=True)
         return self.compiled_.sample(log_odds(arr, self.threshold), n, rng)
 
+    def fixed_features(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The features the circuit forces, by two exact MAP batches: feature i is dead when the
+        MAP under weight +1 on i alone leaves it false, constant when the MAP under -1 sets it
+        (the fallback's own answer when there is no circuit)."""
+        self._ensure_fitted()
+        if self.fallback_ is not None:
+            return self.fallback_.fixed_features()
+        eye = np.eye(self.task.n_features)
+        return ~np.diag(self.compiled_.map(eye)).copy(), np.diag(self.compiled_.map(-eye)).copy()
+
     def log_partition(self, P: np.ndarray) -> np.ndarray:
         """`log sum_{valid x} exp(x . w)` per frame (compiled only)."""
         arr = self._check(P)

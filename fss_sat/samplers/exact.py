@@ -39,6 +39,11 @@ class ExactSampler(Sampler):
         for lo in range(0, n, size):
             yield slice(lo, min(n, lo + size))
 
+    def fixed_features(self) -> tuple[np.ndarray, np.ndarray]:
+        """The features false / true in every reachable state."""
+        self._ensure_fitted()
+        return ~self.states_.any(axis=0), self.states_.all(axis=0)
+
     def scores(self, P: np.ndarray) -> np.ndarray:
         """`N x S` log-scores of every reachable state (up to a per-frame constant)."""
         arr = self._check(P)

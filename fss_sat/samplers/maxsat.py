@@ -496,6 +496,21 @@ class MaxSatSampler(Sampler):
         lits = [int(i + 1) if v else -int(i + 1) for i, v in enumerate(row)]
         return self._pool.solvers().feas.feasible(lits) and self._cycle_in(row) is None
 
+    def fixed_features(self) -> tuple[np.ndarray, np.ndarray]:
+        """The features the hard constraints force (`fss_sat.models.forced_features`, one SAT
+        call per feature, computed once per fit)."""
+        self._ensure_fitted()
+        fixed = self.__dict__.get("fixed_")
+        if fixed is None:
+            from fss_sat.models import forced_features
+
+            with self._instance_lock():
+                fixed = self.__dict__.get("fixed_")
+                if fixed is None:
+                    fixed = forced_features(self.encoding_)
+                    self.fixed_ = fixed
+        return fixed[0].copy(), fixed[1].copy()
+
     @property
     def hard_encoding(self) -> Encoding:
         self._ensure_fitted()
