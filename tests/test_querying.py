@@ -11,7 +11,7 @@ import pytest
 from conftest import space, task
 
 from fss_sat import InputError
-from fss_sat.querying import ActiveRun, ObservationModel, active_query
+from fss_sat.querying import ActiveRun, ObservationModel, TransitionPrior, active_query
 from fss_sat.samplers import CompiledSampler, ExactSampler
 from fss_sat.samplers.base import log_odds
 
@@ -220,3 +220,103 @@ def test_decode_sees_the_full_row():
 
     active_query(circuit, ask_from(p), open_, target=1.0, decode=decode)
     assert len(seen) == 1 and np.allclose(seen[0][0, open_], p[open_])
+
+
+# ------------------------------------------------------------------ the previous frame as prior
+def walk(t, rng, n, stay=0.3):
+    """True states of a random walk from :init (each frame: one random action, or none)."""
+    x, out = t.init_bits(), []
+    for k in range(n):
+        if k and rng.random() > stay:
+            acts = t.applicable(x)
+            x = t.apply(x, acts[rng.integers(len(acts))])
+        out.append(x)
+    return out
+
+
+@pytest.mark.parametrize("steps", [0, 1, 2])
+def test_transition_prior_candidates_are_the_bfs_layers_around_the_state(steps):
+    from fss_sat.bfs import search
+
+    t = task("blocksworld", "p03")
+    found = search(t, max_states=100_000)
+    M = found.packed()
+    from fss_sat.packed import unpack_rows
+
+    B = unpack_rows(M, t.n_features)
+    near = {r.tobytes() for r, d in zip(B, np.asarray(found.depth)) if d <= steps}
+    prior = TransitionPrior.after(t, t.init_bits(), steps=steps)
+    got = [r.tobytes() for r in prior.candidates]
+    assert len(got) == len(set(got)) and set(got) == near and got[0] == t.init_bits().tobytes()
+
+
+@pytest.mark.oracle
+@pytest.mark.parametrize("domain,problem", PROBLEMS)
+def test_with_the_previous_frame_as_prior_states_stay_valid_and_agree(domain, problem):
+    t, circuit, open_ = setup(domain, problem)
+    S = space(domain, problem)
+    obs = ObservationModel(2.0, -2.0, 1.0)
+    rng = np.random.default_rng(8)
+    prev, agree, conf, asked = None, [], [], []
+    for k, x in enumerate(walk(t, rng, 60)):
+        p = obs.sample(x, rng)
+        prior = None if prev is None else TransitionPrior.after(t, prev)
+        run = active_query(circuit, ask_from(p), open_, observation=obs, prior=prior, random_state=k)
+        assert S.contains(run.bits)
+        agree.append(np.array_equal(run.bits, all_atoms_state(t, p, open_)))
+        conf.append(run.confidence)
+        asked.append(len(run.queried))
+        prev = run.bits
+    c = float(np.mean(conf))
+    assert np.mean(agree) >= c - 2.5 * np.sqrt(c * (1 - c) / len(agree))
+    single = [len(active_query(circuit, ask_from(obs.sample(x, rng)), open_, observation=obs, random_state=k).queried)
+              for k, x in enumerate(walk(t, rng, 15))]
+    assert np.mean(asked[1:]) < np.mean(single)  # the prior saves questions
+
+
+def test_a_wrong_previous_state_costs_questions_not_correctness():
+    t, circuit, open_ = setup("tables", "p02")
+    M = space("tables", "p02").bit_matrix()
+    obs = ObservationModel(2.0, -2.0, 1.0)
+    rng = np.random.default_rng(9)
+    hits = 0
+    for k in range(30):
+        x, far = M[rng.integers(len(M))], M[rng.integers(len(M))]
+        p = obs.sample(x, rng)
+        run = active_query(circuit, ask_from(p), open_, observation=obs, prior=TransitionPrior.after(t, far),
+                           random_state=k)
+        assert space("tables", "p02").contains(run.bits)
+        hits += np.array_equal(run.bits, all_atoms_state(t, p, open_))
+    assert hits >= 26  # measured 97% on tables p03 and 93% on blocksworld p03 at escape 0.2 (docs/querying.md)
+
+
+def test_candidates_the_circuit_rejects_are_dropped():
+    t, circuit, open_ = setup("tables", "p02")
+    bad = np.ones((1, t.n_features), dtype=bool)  # every item everywhere: not a valid state
+    p = np.full(t.n_features, 0.5)
+    run = active_query(circuit, ask_from(p), open_, prior=TransitionPrior(bad), target=0.9, random_state=0)
+    assert space("tables", "p02").contains(run.bits)
+
+
+@pytest.mark.parametrize(
+    "make,match",
+    [
+        (lambda t: TransitionPrior(np.zeros((0, t.n_features), dtype=bool)), "non-empty bool matrix"),
+        (lambda t: TransitionPrior(np.zeros((1, t.n_features))), "non-empty bool matrix"),
+        (lambda t: TransitionPrior(np.zeros((1, t.n_features), dtype=bool), escape=0.0), "escape must be"),
+        (lambda t: TransitionPrior.after(t, t.init_bits(), steps=-1), "steps must be"),
+        (lambda t: TransitionPrior.after(t, t.init_bits()[:-1]), "previous state has shape"),
+    ],
+)
+def test_bad_priors_get_one_line_errors(make, match):
+    with pytest.raises(InputError, match=match):
+        make(task("tables", "p02"))
+
+
+def test_a_prior_of_another_shape_or_type_is_refused():
+    t, circuit, open_ = setup("tables", "p02")
+    ask = ask_from(np.full(t.n_features, 0.5))
+    with pytest.raises(InputError, match="prior candidates have"):
+        active_query(circuit, ask, open_, prior=TransitionPrior(np.zeros((1, 3), dtype=bool)))
+    with pytest.raises(InputError, match="prior must be a TransitionPrior"):
+        active_query(circuit, ask, open_, prior=t.init_bits())

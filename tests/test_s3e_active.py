@@ -190,3 +190,57 @@ def test_a_compiled_sampler_lends_its_circuit_and_decodes():
     result = ce.estimate_active(scene(2), target=1.0)
     assert ce._circuit is cs.compiled_ and result.state == ce.estimate(scene(2), predicates=est.predicates).state
     assert np.isclose(result.confidence, 1.0)
+
+
+# ------------------------------------------------------------------ a video: the previous frame as prior
+def walk_truths(domain, problem, n, seed=0, stay=0.3):
+    """Full s3e truth dicts (statics from :init) along a random walk from :init."""
+    from fss_sat.features import state_to_dict
+
+    t = task(domain, problem)
+    base = truth(domain, problem)
+    rng = np.random.default_rng(seed)
+    x, out = t.init_bits(), []
+    for k in range(n):
+        if k and rng.random() > stay:
+            acts = t.applicable(x)
+            x = t.apply(x, acts[rng.integers(len(acts))])
+        out.append(base | state_to_dict(t, x))
+    return out
+
+
+@pytest.mark.oracle
+@pytest.mark.parametrize("domain,problem", PROBLEMS)
+def test_on_a_video_a_third_of_the_prompts_gives_the_all_atoms_state(domain, problem):
+    """The issue's measure on a video (each frame one action from the last, or none), with the
+    previous frame's estimate as the prior: >= 95% agreement, <= 1/3 of s3e's prompts."""
+    obs = fitted_observation(domain, problem)
+    est, vlm = estimator(domain, problem)
+    ce = ConstrainedEstimator(est)
+    prev, agree, prompts = None, 0, 0
+    truths = walk_truths(domain, problem, 40)
+    for k, state in enumerate(truths):
+        vlm.state = state
+        everything = ce.estimate(scene(k), predicates=est.predicates).state
+        before = len(vlm.asked)
+        result = ce.estimate_active(scene(k), observation=obs, previous=prev, random_state=k)
+        assert len(vlm.asked) - before == result.prompts and valid(domain, problem, result.state)
+        agree += result.state == everything
+        prompts += result.prompts
+        prev = result.state
+    assert agree / len(truths) >= 0.95
+    assert prompts / len(truths) <= len(est.predicates) / 3
+
+
+def test_previous_states_are_checked():
+    est, _ = estimator("tables", "p02")
+    ce = ConstrainedEstimator(est)
+    good = ce.estimate(scene(0)).state
+    with pytest.raises(InputError, match="unknown atom 'on-table\\(zz,wood-table\\)'"):
+        ce.estimate_active(scene(0), previous={**good, "on-table(zz,wood-table)": True})
+    missing = dict(list(good.items())[1:])
+    with pytest.raises(InputError, match="state gives no value for"):
+        ce.estimate_active(scene(0), previous=missing)
+    with pytest.raises(InputError, match="previous must be a state dict"):
+        ce.estimate_active(scene(0), previous=[True, False])
+    assert valid("tables", "p02", ce.estimate_active(scene(1), previous=good).state)

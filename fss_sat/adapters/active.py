@@ -17,7 +17,7 @@ import numpy as np
 
 from fss_sat.errors import InputError, SolverError
 from fss_sat.features import is_real
-from fss_sat.querying import ObservationModel, active_query
+from fss_sat.querying import ObservationModel, TransitionPrior, active_query
 from fss_sat.querying.active import check_active_args
 
 if TYPE_CHECKING:
@@ -66,6 +66,24 @@ def circuit_for(ce: ConstrainedEstimator) -> Any:
     return ce._circuit
 
 
+def previous_bits(ce: ConstrainedEstimator, previous: Mapping[str, Any]) -> np.ndarray:
+    """The features of a previous frame's state (an estimate's `.state`, or any dict over the
+    features in the estimator's or the task's spelling; static and derived atoms are ignored)."""
+    from fss_sat.adapters.states import _key
+
+    if not isinstance(previous, Mapping):
+        raise InputError(f"previous must be a state dict {{atom: bool}}, got {type(previous).__name__}")
+    task = ce.task
+    features = {}
+    for name, value in previous.items():
+        k = _key(str(name))
+        if k not in ce._keys:
+            raise InputError(f"previous state: unknown atom '{name}': not an atom of {task.name}")
+        if k in task.index:
+            features[k] = value
+    return task.state_bits(features)
+
+
 def _answer(name: str, value: Any) -> float | None:
     if value is None:
         return None
@@ -86,6 +104,9 @@ def estimate_active(
     samples: int,
     random_state: int | None,
     confidence: float | None,
+    previous: Mapping[str, Any] | None,
+    steps: int,
+    escape: float,
     s3e_kwargs: Mapping[str, Any],
 ) -> ActiveEstimate:
     """See `ConstrainedEstimator.estimate_active`."""
@@ -121,10 +142,14 @@ def estimate_active(
     def decode(P: np.ndarray) -> np.ndarray:
         return sampler.predict(P)
 
+    prior = None
+    if previous is not None:
+        prior = TransitionPrior.after(task, previous_bits(ce, previous), steps=steps, escape=escape)
+
     run = active_query(
         circuit, ask, sorted(by_feature), threshold=t, target=target, budget=budget, policy=policy,
         observation=observation, batch=batch, samples=samples, random_state=random_state,
-        decode=decode if enforces else None,
+        decode=decode if enforces else None, prior=prior,
     )
     queried = tuple(by_feature[j] for j in run.queried)
     skipped = tuple(p for p in ce.predicates if p not in set(by_feature.values()))

@@ -297,6 +297,7 @@ class ConstrainedEstimator:
     def estimate_active(self, images: Any, *, target: float = 0.95, budget: int | None = None,
                         policy: str = "eig", observation: Any = None, batch: int = 1, samples: int = 128,
                         random_state: int | None = 0, confidence: float | None = None,
+                        previous: Mapping[str, Any] | None = None, steps: int = 1, escape: float = 0.2,
                         calibrator: Any = None, inference_kwargs: Mapping[str, Any] | None = None) -> Any:
         """Ask the open predicates one at a time (`batch` per question), each chosen from the
         constrained posterior given the answers so far, until the answers left are unlikely to
@@ -307,15 +308,18 @@ class ConstrainedEstimator:
         most this many predicates; `policy`: "eig" (expected information gain on the decoded
         state) or "uncertainty" (the constrained marginal closest to 1/2); `observation`: the
         VLM's `ObservationModel` (default: `ObservationModel()`; fit one to calibration data);
-        `samples`: posterior draws per question; `random_state`: seeds those draws. Needs an s3e
-        estimator and a task the circuit compiles.
+        `samples`: posterior draws per question; `random_state`: seeds those draws. `previous`:
+        the last frame's state (e.g. its `.state`): the prior then puts `1 - escape` of its mass
+        on that state and those within `steps` actions of it (`TransitionPrior`), which asks far
+        less on a video. Needs an s3e estimator and a task the circuit compiles.
         """
         from fss_sat.adapters.active import estimate_active
 
         kw = self._s3e_kwargs("estimate_active", None, calibrator, False, inference_kwargs, {})
         return estimate_active(
             self, images, target=target, budget=budget, policy=policy, observation=observation, batch=batch,
-            samples=samples, random_state=random_state, confidence=confidence, s3e_kwargs=kw,
+            samples=samples, random_state=random_state, confidence=confidence, previous=previous, steps=steps,
+            escape=escape, s3e_kwargs=kw,
         )
 
     def _check_problem(self) -> None:

@@ -28,6 +28,7 @@ import numpy as np
 from fss_sat.compiled import CompiledCircuit
 from fss_sat.errors import InputError
 from fss_sat.querying.observation import ObservationModel
+from fss_sat.querying.prior import TransitionPrior
 from fss_sat.samplers.base import log_odds
 
 POLICIES = ("eig", "uncertainty")
@@ -76,17 +77,31 @@ def active_query(
     samples: int = 128,
     random_state: int | None = 0,
     decode: Callable[[np.ndarray], np.ndarray] | None = None,
+    prior: TransitionPrior | None = None,
 ) -> ActiveRun:
     """Ask `ask(features) -> answers` about `open_features` (see the module docstring).
 
     `ask` gets a list of feature indices and returns one P(true) per index (None: no answer;
     the caller validates the answers). `decode(P)` turns the full row of probabilities into
     the final state once every open atom is asked (default: the circuit's MAP); pass the
-    sampler the all-atoms estimate uses, so that both agree exactly. Deterministic for a
-    given `random_state`."""
+    sampler the all-atoms estimate uses, so that both agree exactly. `prior`: a
+    `TransitionPrior` (the previous frame's state and its successors) instead of the uniform
+    prior over valid states; its candidates the circuit rejects are dropped. Deterministic for
+    a given `random_state`."""
     check_active_args(target, budget, policy, batch, samples)
     obs = observation if observation is not None else ObservationModel()
     F = circuit.n_features
+    if prior is not None and not isinstance(prior, TransitionPrior):
+        raise InputError(f"prior must be a TransitionPrior or None, got {type(prior).__name__}")
+    cands, log_z0 = None, 0.0
+    if prior is not None:
+        c = np.asarray(prior.candidates, dtype=bool)
+        if c.shape[1] != F:
+            raise InputError(f"prior candidates have {c.shape[1]} features, the circuit {F}")
+        c = c[(circuit.map(np.where(c, 1.0, -1.0)) == c).all(axis=1)]  # the valid ones
+        if len(c):
+            cands = c
+            log_z0 = float(circuit.log_partition(np.zeros((1, F)))[0])
     rng = np.random.default_rng(random_state)
     P = np.full(F, 0.5)
     llr = np.zeros(F)
@@ -100,7 +115,7 @@ def active_query(
             bits = decode(row)[0] if decode is not None else circuit.map(log_odds(row, threshold))[0]
             return ActiveRun(np.asarray(bits, dtype=bool), tuple(queried), tuple(answers), 1.0, "all asked")
         rem = np.asarray(remaining, dtype=np.int64)
-        drawn = circuit.sample(llr[None, :], samples, rng)[0]  # exact posterior draws, samples x F
+        drawn, marg_all = _posterior(circuit, llr, samples, rng, prior, cands, log_z0)
         Ps = np.repeat(P[None, :], samples, axis=0)
         Ps[:, rem] = obs.sample(drawn[:, rem], rng)
         finals = circuit.map(log_odds(Ps, threshold))
@@ -112,7 +127,7 @@ def active_query(
             return ActiveRun(uniq[best].copy(), tuple(queried), tuple(answers), confidence, "target")
         if len(queried) >= limit:
             return ActiveRun(uniq[best].copy(), tuple(queried), tuple(answers), confidence, "budget")
-        marg = circuit.marginals(llr[None, :])[0][rem]
+        marg = marg_all()[rem]
         spread = np.minimum(marg, 1.0 - marg)
         if policy == "eig":
             gain = _information_gain(Ps[:, rem] >= 0.5, inverse, len(uniq))
@@ -130,6 +145,21 @@ def active_query(
             if p is not None:
                 P[j] = float(p)
                 llr[j] = float(obs.log_likelihood_ratio(np.array([float(p)]))[0])
+
+
+def _posterior(circuit: CompiledCircuit, llr: np.ndarray, samples: int, rng: np.random.Generator,
+               prior: TransitionPrior | None, cands: np.ndarray | None, log_z0: float):
+    """Exact posterior draws (samples x F) and a thunk for the exact marginals: the circuit's
+    under the uniform prior, the `TransitionPrior` mixture's otherwise."""
+    W = llr[None, :]
+    if cands is None or prior is None:
+        return circuit.sample(W, samples, rng)[0], lambda: circuit.marginals(W)[0]
+    pu, wc = prior.posterior(llr, float(circuit.log_partition(W)[0]), log_z0)
+    n_u = int(rng.binomial(samples, pu))
+    parts = [circuit.sample(W, n_u, rng)[0]] if n_u else []
+    if samples - n_u:
+        parts.append(cands[rng.choice(len(cands), samples - n_u, p=wc)])
+    return np.concatenate(parts), lambda: pu * circuit.marginals(W)[0] + (1.0 - pu) * (wc @ cands)
 
 
 def _information_gain(answer_true: np.ndarray, decoded: np.ndarray, n_decoded: int) -> np.ndarray:
