@@ -37,6 +37,7 @@ RANKS: dict[str, int] = {
     "solve": 9,
     "compiled": 9,
     "samplers": 11,
+    "querying": 11,  # active querying: the compiled circuit and the samplers' log-odds
     "adapters": 12,
     "planning": 12,
     "scenes": 12,  # rendering and the image estimator: domain, features and errors only

@@ -3,6 +3,8 @@
 This module parses the arguments into a `BenchConfig`, runs `fss_sat.evaluation.bench.run_bench`
 and prints its markdown table (`fss_sat.evaluation.report`); `--json` writes the rows,
 `--plots` the precision-recall curves (Figure 3a/b) and validity bars (3c/d).
+`--active` runs `fss_sat.evaluation.active` instead: prompts saved by active querying
+(`--priors` x `--policies` x `--targets`) against s3e's all-atoms estimate; `--plots` writes `active_prompts.png`.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ if TYPE_CHECKING:  # the benchmark loads when it runs, not with `fss-sat --help`
     from fss_sat.evaluation.bench import BenchConfig
 
 SAMPLERS_HELP = "threshold,greedy,maxsat,exact"  # `fss_sat.evaluation.bench.DEFAULT_SAMPLERS`, for --help
+ACTIVE_HELP = "tables/p03,hanoi/p03,blocksworld/p03"  # `fss_sat.evaluation.active.DEFAULT_ACTIVE_PROBLEMS`
 
 def _int_list(text: str, what: str) -> tuple[int, ...]:
     try:
@@ -40,10 +43,11 @@ def register(sub) -> None:
     p = sub.add_parser("bench", help="compare samplers on synthetic VLM estimates (the seed paper's Figure 3)")
     p.add_argument("--domains", default=None, help="comma list of domains (default tables,realrobot, or only those --problems names)")
     p.add_argument("--problems", default=None, help="comma list: pNN, domain/pNN or domain:N[xM] (generated)")
-    p.add_argument("--estimators", default="vlm,vlm-instruct", help="estimator presets: vlm, vlm-instruct (synthetic noise) or vision, vision-instruct (rendered images read by the zero-shot image estimator), vision-hard (the same under HARD camera effects: the seed paper's error level), vision-learned (read by a CNN trained on other renderings; needs torch)")
+    p.add_argument("--estimators", default=None, help="estimator presets (default vlm,vlm-instruct; --active vlm): "
+                   "vlm, vlm-instruct (synthetic noise) or vision, vision-instruct (rendered images read by the zero-shot image estimator), vision-hard (the same under HARD camera effects: the seed paper's error level), vision-learned (read by a CNN trained on other renderings; needs torch)")
     p.add_argument("--samplers", default=None, help=f"registry sampler names (default {SAMPLERS_HELP})")
     p.add_argument("--seeds", default=None, help="comma list of seeds (default 0,1; --quick 0)")
-    p.add_argument("--frames", type=int, default=None, help="test frames per seed (default 300; --quick 100)")
+    p.add_argument("--frames", type=int, default=None, help="test frames per seed (default 300, --quick 100; under --active 100, --quick 25)")
     p.add_argument("--train-frames", type=int, default=None, help="training frames per seed (default 1000)")
     p.add_argument("--fail-prob", type=float, default=0.1, help="probability an action fails in the walks")
     p.add_argument("--threshold", type=float, default=0.5)
@@ -59,6 +63,10 @@ def register(sub) -> None:
     p.add_argument("--plan", action="store_true", help="score plan success (plan from the estimate, run from the truth)")
     p.add_argument("--plan-timeout", type=float, default=10.0, help="planner seconds per distinct state (default 10)")
     p.add_argument("--plan-frames", type=int, default=None, help="plan the first N test frames per seed (default all)")
+    p.add_argument("--active", action="store_true", help=f"active querying against all-atoms prompts (default problems {ACTIVE_HELP})")
+    p.add_argument("--policies", default=None, help="with --active: comma list of eig, uncertainty (default both)")
+    p.add_argument("--priors", default=None, help="with --active: comma list of uniform (each frame alone), previous (a video: the last frame's state and its successors) (default both)")
+    p.add_argument("--targets", default=None, help="with --active: comma list of confidences in (0, 1] (default 0.8,0.9,0.95,0.99)")
     p.set_defaults(func=run)
 
 
@@ -83,7 +91,7 @@ def config_from_args(args) -> BenchConfig:
     if args.timeout is not None and not args.timeout > 0:
         raise InputError(f"--timeout must be positive, got {args.timeout}")
     seeds = _int_list(args.seeds, "seeds") if args.seeds is not None else ((0,) if args.quick else (0, 1))
-    ests = _names(args.estimators, "estimators")
+    ests = _names(args.estimators or "vlm,vlm-instruct", "estimators")
     for e in ests:
         if e not in PRESET_NAMES + VISION_PRESETS:
             raise InputError(f"unknown estimator '{e}': choose from {', '.join(PRESET_NAMES + VISION_PRESETS)}")
@@ -125,6 +133,11 @@ def run(args) -> int:
     check_output_dir(args.plots, "--plots")
     if args.plots and importlib.util.find_spec("matplotlib") is None:
         raise InputError("--plots needs matplotlib: pip install 'fss_sat[plot]'")
+    if args.active:
+        return run_active(args)
+    for flag in ("policies", "priors", "targets"):
+        if getattr(args, flag) is not None:
+            raise InputError(f"--{flag} needs --active")
     cfg = config_from_args(args)
     err = console(stderr=True)
     with progress_bar("bench", enabled=show_progress()) as bar:  # frames run; only on a terminal
@@ -140,4 +153,108 @@ def run(args) -> int:
     if args.plots:
         for path in write_plots(report, args.plots):
             err.print(f"wrote {path}")
+    return 0
+
+
+def _targets(text: str) -> tuple[float, ...]:
+    import math
+
+    try:
+        vals = tuple(float(x) for x in text.split(",") if x.strip())
+    except ValueError:
+        raise InputError(f"--targets must be a comma list of numbers in (0, 1], got '{text}'") from None
+    if not vals:
+        raise InputError("--targets is empty")
+    for v in vals:
+        if not (math.isfinite(v) and 0.0 < v <= 1.0):
+            raise InputError(f"--targets: {v:g} is not a confidence in (0, 1]")
+    return tuple(dict.fromkeys(vals))
+
+
+def active_config_from_args(args):
+    """The `ActiveBenchConfig` of `fss-sat bench --active` (flags that only the sampler
+    benchmark reads are refused, so that none is silently ignored)."""
+    from fss_sat.evaluation.active import (
+        DEFAULT_ACTIVE_PROBLEMS,
+        DEFAULT_POLICIES,
+        DEFAULT_TARGETS,
+        PRIORS,
+        ActiveBenchConfig,
+    )
+    from fss_sat.evaluation.bench import default_domains_dir, resolve_problems
+    from fss_sat.evaluation.estimators import PRESET_NAMES
+    from fss_sat.evaluation.vision import VISION_PRESETS
+    from fss_sat.querying import POLICIES
+    from fss_sat.samplers.base import check_threshold
+
+    for flag, given in (("samplers", args.samplers is not None), ("plan", args.plan), ("plan-frames", args.plan_frames is not None),
+                        ("dask", args.dask is not None), ("n-jobs", args.n_jobs is not None), ("rules", args.rules is not None)):
+        if given:
+            raise InputError(f"--{flag} does not apply to --active")
+    frames = args.frames if args.frames is not None else (25 if args.quick else 100)
+    train = args.train_frames if args.train_frames is not None else 1000
+    for what, v in (("frames", frames), ("train-frames", train)):
+        if v < 1:
+            raise InputError(f"--{what} must be at least 1, got {v}")
+    if not 0.0 <= args.fail_prob <= 1.0:
+        raise InputError(f"--fail-prob {args.fail_prob} is outside [0, 1]")
+    policies = _names(args.policies, "policies") if args.policies is not None else DEFAULT_POLICIES
+    for pol in policies:
+        if pol not in POLICIES:
+            raise InputError(f"unknown policy '{pol}' in --policies: choose from {', '.join(POLICIES)}")
+    priors = _names(args.priors, "priors") if args.priors is not None else PRIORS
+    for prior in priors:
+        if prior not in PRIORS:
+            raise InputError(f"unknown prior '{prior}' in --priors: choose from {', '.join(PRIORS)}")
+    ests = _names(args.estimators or "vlm", "estimators")
+    for e in ests:
+        if e not in PRESET_NAMES + VISION_PRESETS:
+            raise InputError(f"unknown estimator '{e}': choose from {', '.join(PRESET_NAMES + VISION_PRESETS)}")
+    ddir = Path(args.domains_dir) if args.domains_dir else default_domains_dir()
+    items = _names(args.problems, "problems") if args.problems else None
+    if args.domains is not None:
+        domains = _names(args.domains, "domains")
+    elif items is None:
+        domains, items = (), DEFAULT_ACTIVE_PROBLEMS
+    else:  # plain pNN items go to the default problems' domains
+        domains = () if all("/" in i or ":" in i for i in items) else tuple(p.split("/")[0] for p in DEFAULT_ACTIVE_PROBLEMS)
+    return ActiveBenchConfig(
+        problems=resolve_problems(domains, items, ddir),
+        estimators=ests,
+        policies=policies,
+        priors=priors,
+        targets=_targets(args.targets) if args.targets is not None else DEFAULT_TARGETS,
+        seeds=_int_list(args.seeds, "seeds") if args.seeds is not None else ((0,) if args.quick else (0, 1)),
+        frames=frames,
+        train_frames=train,
+        fail_prob=args.fail_prob,
+        threshold=check_threshold(args.threshold),
+    )
+
+
+def run_active(args) -> int:
+    """`fss-sat bench --active`: the table on stdout (stderr under `--json -`), rows as JSON,
+    `active_prompts.png` under `--plots`."""
+    import time
+
+    from fss_sat.cli.common import console, progress_bar, show_progress
+    from fss_sat.evaluation.active import active_table, plot_active, run_active_bench
+    from fss_sat.io import write_text
+
+    cfg = active_config_from_args(args)
+    t0 = time.perf_counter()
+    with progress_bar("bench --active", enabled=show_progress()) as bar:  # active runs; only on a terminal
+        rows = run_active_bench(cfg, progress=bar, status=bar.describe)
+    table = active_table(rows, time.perf_counter() - t0)
+    text = json.dumps(rows, indent=2) + "\n"
+    if args.json == "-":
+        sys.stderr.write(table)
+        sys.stdout.write(text)
+    else:
+        sys.stdout.write(table)
+        if args.json:
+            write_text(args.json, text)
+    if args.plots:
+        path = plot_active(rows, Path(args.plots) / "active_prompts.png")
+        console(stderr=True).print(f"wrote {path}")
     return 0

@@ -216,6 +216,20 @@ def _nanmax(a: np.ndarray) -> float:
     return float(np.nanmax(a)) if a.size and not np.isnan(a).all() else math.nan
 
 
+def seed_frames(task, model, seed: int, frames: int, train_frames: int, fail_prob: float, *, train_probs: bool = True):
+    """One seed's `(train, test, P_train, P)`: the training and test walks and the estimator's
+    probabilities on them (`P_train` None unless `train_probs`). The seed layout (walks
+    `[seed, 0]`, `[seed, 1]`; estimator noise `[seed, 2]`, `[seed, 3]`; the persistent bias
+    `estimator_seed=seed`) is the benchmark's, shared with `fss_sat.evaluation.active`."""
+    from fss_sat.evaluation.trajectories import random_walk
+
+    train = random_walk(task, train_frames, fail_prob=fail_prob, random_state=[seed, 0])
+    test = random_walk(task, frames, fail_prob=fail_prob, random_state=[seed, 1])
+    P_train = model.probabilities(task, train, [seed, 2], estimator_seed=seed) if train_probs else None
+    P = model.probabilities(task, test, [seed, 3], estimator_seed=seed)
+    return train, test, P_train, P
+
+
 def _noise_model(est: Any, task):
     from fss_sat.evaluation.estimators import preset
     from fss_sat.evaluation.vision import VISION_PRESETS, vision_preset
@@ -279,7 +293,6 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: fl
     from fss_sat.evaluation import metrics as M
     from fss_sat.evaluation.batch import SamplerJob, run_many
     from fss_sat.evaluation.estimators import fraction_false
-    from fss_sat.evaluation.trajectories import random_walk
     from fss_sat.statespace import StateSpace
 
     results: list[BenchResult] = []
@@ -316,12 +329,11 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: fl
             }
             work, meta = [], []
             for seed in cfg.seeds:
-                train = random_walk(task, cfg.train_frames, fail_prob=cfg.fail_prob, random_state=[seed, 0])
-                test = random_walk(task, cfg.frames, fail_prob=cfg.fail_prob, random_state=[seed, 1])
                 # only the neural samplers learn from the estimator's outputs (rendering them costs)
                 needs = any(s.startswith("nn") for s in samplers)
-                P_train = model.probabilities(task, train, [seed, 2], estimator_seed=seed) if needs else None
-                P = model.probabilities(task, test, [seed, 3], estimator_seed=seed)
+                train, test, P_train, P = seed_frames(
+                    task, model, seed, cfg.frames, cfg.train_frames, cfg.fail_prob, train_probs=needs
+                )
                 ff.append(fraction_false(test.states, keep))
                 opt, ll_source = M.optimal_log_likelihood(task, P, space=space, max_states=cfg.max_states, timeout=spec.timeout)
                 for name in samplers:
