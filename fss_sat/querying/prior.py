@@ -6,7 +6,7 @@ always the previous one or one of its successors. `TransitionPrior` puts
 every state within `steps` applications of the task's ground actions) and `escape` uniformly
 on all valid states, so a wrong previous estimate or a missed frame mostly costs questions:
 with the default `escape = 0.2` and a previous state drawn at random, 93-97% of frames still
-give the all-atoms state at `target = 0.95` (`docs/querying.md`). The decoded state is always
+give the all-atoms state at `target = 0.95` (`benchmarks/bench_prior_escape.py`). The decoded state is always
 valid; only the stopping rule's confidence assumes the prior.
 
 The posterior given answers with log-likelihood ratios `llr` is the same mixture reweighted.
