@@ -211,8 +211,10 @@ class CompiledCircuit:
         scale = INT32_BUDGET / np.maximum(total, INT32_BUDGET / MAP_MAX_SCALE)  # at most MAP_MAX_SCALE
         exact_int = scale >= MAP_MIN_SCALE  # int32: exact sums of rounded weights, half the traffic
         Wi = np.rint(arr * np.where(exact_int, scale, 0.0)[:, None]).astype(np.int32)
-        if N == 1 and self.n_nodes <= SCALAR_MAX_NODES:  # one small frame: no per-level numpy calls
-            X[0, self.circuit.order] = self._map_scalar(Wi[0].tolist() if exact_int[0] else arr[0].tolist())
+        if N == 1:  # one frame: no per-level numpy calls on a small circuit, 1-D ones on a larger one
+            w = Wi[0] if exact_int[0] else arr[0]
+            one = self._map_scalar(w.tolist()) if self.n_nodes <= SCALAR_MAX_NODES else self._map_one(w)
+            X[0, self.circuit.order] = one
             return X, (arr * X).sum(axis=1)
         for rows, Wr, itemsize in ((np.flatnonzero(exact_int), Wi, 4), (np.flatnonzero(~exact_int), arr, 8)):
 
@@ -239,6 +241,37 @@ class CompiledCircuit:
 
             self._run(chunk, self._chunks(rows.size, 2, itemsize))
         return X, (arr * X).sum(axis=1)
+
+    def _map_one(self, w: np.ndarray) -> list[bool]:
+        """One frame's MAP bits in level order by 1-D numpy passes per level: the same max-plus
+        on the same numbers (int32 or float64, `w`'s dtype) and the same ties (hi only when
+        strictly better) as the batched pass, without its 2-D buffers and chunking."""
+        picks: list[Any] = [None] * self.n_features
+        Vn = np.zeros(1, dtype=w.dtype)
+        for i in range(self.n_features - 1, -1, -1):
+            L = self._levels[i]
+            wi = w[L.feature]
+            a, b = L.n_lo, L.n_lo + L.n_hi
+            V = np.empty(L.width, dtype=w.dtype)
+            if a:
+                V[:a] = Vn.take(L.lo_only)
+            if b > a:
+                V[a:b] = Vn.take(L.hi_only) + wi
+            if b < L.width:
+                lo_v = Vn.take(L.b_lo)
+                hi_v = Vn.take(L.b_hi) + wi
+                pick = hi_v > lo_v
+                picks[i] = pick
+                V[b:] = np.where(pick, hi_v, lo_v)
+            Vn = V
+        bits: list[bool] = []
+        cur = 0
+        for i, L in enumerate(self._levels):
+            b = L.n_lo + L.n_hi
+            bit = cur >= L.n_lo if cur < b else bool(picks[i][cur - b])
+            bits.append(bit)
+            cur = int(L.hi_loc[cur] if bit else L.lo_loc[cur])
+        return bits
 
     def _map_scalar(self, w: list) -> list[bool]:
         """One frame's MAP bits in level order, by a Python loop over the nodes: the same

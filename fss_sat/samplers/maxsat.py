@@ -390,15 +390,15 @@ class MaxSatSampler(Sampler):
         ms = np.zeros(N)
         gap = np.zeros(N)
         by_circuit = np.zeros(N, dtype=bool)
-        if self._circuit is not None:  # fast path per frame, then one batched circuit pass
+        if self._circuit is not None:  # one batched circuit pass, no solver call per frame
+            # The circuit's MAP is the thresholded state whenever that state is valid (it is then
+            # optimal, and any other optimum differs only by zero-weight features set true,
+            # which the circuit's ties send to false), so it doubles as the fast-path test.
             t0 = time.perf_counter()
-            for r in range(N):
-                out[r] = W[r] > 0
-                fast[r] = self.fast_path and self.satisfies(out[r])
-            rest = np.flatnonzero(~fast)
-            if rest.size:
-                out[rest] = self._circuit.map(W[rest] / self.scale)
-                by_circuit[rest] = True
+            out = self._circuit.map(W / self.scale)
+            if self.fast_path:
+                fast = (out == (W > 0)).all(axis=1)
+            by_circuit = ~fast
             ms[:] = (time.perf_counter() - t0) * 1e3 / max(1, N)
             return out, MaxSatResult(timed, fast, ms, len(self._pool.bans), gap, by_circuit)
         pool = self._pool

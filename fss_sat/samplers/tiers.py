@@ -21,8 +21,10 @@ from fss_sat.solve import make_backend
 #: when it fits `PORTFOLIO_MAX_NODES` (a node budget, so the choice is deterministic). Measured:
 #: blocksworld 8 (89 features) compiles in 0.5 s to 85,806 nodes and answers a frame whose
 #: probabilities are all 0 in 7 ms, where CP-SAT takes 72 ms (blocksworld 6: 1.9 against 127 ms);
-#: blocksworld 10 (121 features) passes the budget after about 0.7 s.
-PORTFOLIO_MAX_FEATURES = 128
+#: blocksworld 10 (131 features) passes the budget after 0.21 s, blocksworld 12 (181) after
+#: 0.37 s, while gripper with 35 balls (144 features) compiles in 0.03 s to 39,065 nodes and then
+#: answers a batch frame in a few microseconds, so the cap sits above both.
+PORTFOLIO_MAX_FEATURES = 256
 SOLVED_CACHE = 1024  # frames answered from memory per fitted sampler, by their integer weights
 PORTFOLIO_MAX_NODES = 200_000
 
