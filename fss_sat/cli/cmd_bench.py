@@ -5,6 +5,8 @@ and prints its markdown table (`fss_sat.evaluation.report`); `--json` writes the
 `--plots` the precision-recall curves (Figure 3a/b) and validity bars (3c/d).
 `--active` runs `fss_sat.evaluation.active` instead: prompts saved by active querying
 (`--priors` x `--policies` x `--targets`) against s3e's all-atoms estimate; `--plots` writes `active_prompts.png`.
+`--speed` runs `fss_sat.evaluation.speed`: exact samplers' time per frame and per batch against
+greedy (issue 28's table, with its caps) and the cost curve; `--plots` writes `speed_curve.png`.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ if TYPE_CHECKING:  # the benchmark loads when it runs, not with `fss-sat --help`
 
 SAMPLERS_HELP = "threshold,greedy,maxsat,exact"  # `fss_sat.evaluation.bench.DEFAULT_SAMPLERS`, for --help
 ACTIVE_HELP = "tables/p03,hanoi/p03,blocksworld/p03"  # `fss_sat.evaluation.active.DEFAULT_ACTIVE_PROBLEMS`
+SPEED_HELP = "tables/p03,gripper-ipc:4,containers/p05,blocksworld:6,...:12"  # `fss_sat.evaluation.speed.DEFAULT_TASKS`
 
 def _int_list(text: str, what: str) -> tuple[int, ...]:
     try:
@@ -64,6 +67,7 @@ def register(sub) -> None:
     p.add_argument("--plan-timeout", type=float, default=10.0, help="planner seconds per distinct state (default 10)")
     p.add_argument("--plan-frames", type=int, default=None, help="plan the first N test frames per seed (default all)")
     p.add_argument("--active", action="store_true", help=f"active querying against all-atoms prompts (default problems {ACTIVE_HELP})")
+    p.add_argument("--speed", action="store_true", help=f"exact samplers' speed against greedy, with the issue-28 caps and the cost curve (default problems {SPEED_HELP}; gripper-ipc:N is the IPC's untyped gripper); takes --problems, --frames, --train-frames, --fail-prob, --quick, --json, --plots")
     p.add_argument("--policies", default=None, help="with --active: comma list of eig, uncertainty (default both)")
     p.add_argument("--priors", default=None, help="with --active: comma list of uniform (each frame alone), previous (a video: the last frame's state and its successors) (default both)")
     p.add_argument("--targets", default=None, help="with --active: comma list of confidences in (0, 1] (default 0.8,0.9,0.95,0.99)")
@@ -133,6 +137,8 @@ def run(args) -> int:
     check_output_dir(args.plots, "--plots")
     if args.plots and importlib.util.find_spec("matplotlib") is None:
         raise InputError("--plots needs matplotlib: pip install 'fss_sat[plot]'")
+    if args.speed:
+        return run_speed_bench(args)
     if args.active:
         return run_active(args)
     for flag in ("policies", "priors", "targets"):
@@ -256,5 +262,64 @@ def run_active(args) -> int:
             write_text(args.json, text)
     if args.plots:
         path = plot_active(rows, Path(args.plots) / "active_prompts.png")
+        console(stderr=True).print(f"wrote {path}")
+    return 0
+
+
+def speed_config_from_args(args):
+    """The `SpeedConfig` of `fss-sat bench --speed`; flags that only the other benchmarks read
+    are refused, so that none is silently ignored."""
+    from dataclasses import replace
+
+    from fss_sat.evaluation.speed import SpeedConfig, quick_config
+
+    given = (("active", args.active), ("domains", args.domains is not None), ("estimators", args.estimators is not None),
+             ("samplers", args.samplers is not None), ("seeds", args.seeds is not None), ("dask", args.dask is not None),
+             ("n-jobs", args.n_jobs is not None), ("rules", args.rules is not None), ("plan", args.plan),
+             ("plan-frames", args.plan_frames is not None), ("plan-timeout", args.plan_timeout != 10.0),
+             ("policies", args.policies is not None), ("priors", args.priors is not None),
+             ("targets", args.targets is not None), ("threshold", args.threshold != 0.5),
+             ("backend", args.backend != "cpsat"), ("timeout", args.timeout != 10.0))
+    for flag, on in given:
+        if on:
+            raise InputError(f"--{flag} does not apply to --speed")
+    if not 0.0 <= args.fail_prob <= 1.0:
+        raise InputError(f"--fail-prob {args.fail_prob} is outside [0, 1]")
+    cfg = quick_config() if args.quick else SpeedConfig()
+    over: dict = {"fail_prob": args.fail_prob}
+    if args.problems is not None:
+        over["tasks"] = _names(args.problems, "problems")
+    for what, v in (("frames", args.frames), ("train_frames", args.train_frames)):
+        if v is not None:
+            if v < 1:
+                raise InputError(f"--{what.replace('_', '-')} must be at least 1, got {v}")
+            over[what] = v
+    return replace(cfg, **over)
+
+
+def run_speed_bench(args) -> int:
+    """`fss-sat bench --speed`: the table on stdout (stderr under `--json -`), rows as JSON,
+    `speed_curve.png` under `--plots`."""
+    import time
+
+    from fss_sat.cli.common import console, progress_bar, show_progress
+    from fss_sat.evaluation.speed import plot_speed, run_speed, speed_table
+    from fss_sat.io import write_text
+
+    cfg = speed_config_from_args(args)
+    t0 = time.perf_counter()
+    with progress_bar("bench --speed", enabled=show_progress()) as bar:  # tasks measured; only on a terminal
+        rows = run_speed(cfg, progress=bar, status=bar.describe, domains_dir=args.domains_dir)
+    table = speed_table(rows, time.perf_counter() - t0)
+    text = json.dumps(rows, indent=2) + "\n"
+    if args.json == "-":
+        sys.stderr.write(table)
+        sys.stdout.write(text)
+    else:
+        sys.stdout.write(table)
+        if args.json:
+            write_text(args.json, text)
+    if args.plots:
+        path = plot_speed(rows, Path(args.plots) / "speed_curve.png")
         console(stderr=True).print(f"wrote {path}")
     return 0

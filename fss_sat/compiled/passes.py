@@ -88,6 +88,15 @@ class CompiledCircuit:
         self._count: int | None = None
         self.threads = max(1, int(threads)) if threads is not None else min(MAX_THREADS, os.cpu_count() or 1)
 
+    def warm(self) -> CompiledCircuit:
+        """Build what the passes build on first use (the marginal pass's scatter matrices, the
+        scalar pass's lists, this thread's value buffers) by one MAP and one marginal pass on a
+        zero frame, so the first real call costs what a warm one does. Returns self."""
+        zero = np.zeros((1, self.n_features))
+        self.map(zero)
+        self.marginals(zero)
+        return self
+
     # -- sizes -------------------------------------------------------------------
     @property
     def n_nodes(self) -> int:

@@ -100,9 +100,11 @@ class CompiledSampler(Sampler):
             self.fallback_: Any = fb
         else:
             self.circuit_ = circuit
-            self.compiled_ = CompiledCircuit(circuit)
+            self.compiled_ = CompiledCircuit(circuit).warm()  # the first predict costs what a warm one does
             self.fallback_ = None
         self.fitted_ = True
+        if self.compiled_ is not None:  # the sampler's own path once (validation, log-odds, the pass)
+            self.predict(np.full((1, self.task.n_features), 0.5))
         return self
 
     def _make_fallback(self) -> Any:

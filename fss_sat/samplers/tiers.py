@@ -113,6 +113,7 @@ def portfolio_circuit(enc: Encoding):
     from fss_sat.compiled.compile import CompileConfig
 
     try:
-        return CompiledCircuit(compile_encoding(enc, config=CompileConfig(max_nodes=PORTFOLIO_MAX_NODES, max_seconds=1e9)))
+        circuit = compile_encoding(enc, config=CompileConfig(max_nodes=PORTFOLIO_MAX_NODES, max_seconds=1e9))
+        return CompiledCircuit(circuit).warm()
     except SolverError:
         return None
