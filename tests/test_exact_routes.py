@@ -80,3 +80,83 @@ def test_larger_tasks_take_the_circuit_and_agree_with_the_solver(make):
     solver = MaxSatSampler(t, portfolio=False).predict(P)
     assert np.allclose(log_likelihood(P, got), log_likelihood(P, solver), atol=1e-6)
     assert all(m.satisfies(row) for row in got)
+
+
+# ------------------------------------------------------------------ the matching tier
+MATCHING = [("blocksworld", "p04"), ("hanoi", "p03"), ("tables", "p03"), ("containers", "p04"), ("gripper", "p03"),
+            ("realrobot", "p03")]
+
+
+@pytest.mark.oracle
+@pytest.mark.parametrize("domain,problem", MATCHING)
+def test_matching_route_is_optimal_against_enumeration(domain, problem):
+    from fss_sat.constraints.derive import derive_constraints
+    from fss_sat.samplers.matching import MatchingRoute
+
+    t = task(domain, problem)
+    route = MatchingRoute.build(t.n_features, t.index, derive_constraints(t))
+    assert route is not None
+    P = frames(t.n_features, np.random.default_rng(4))
+    W = MaxSatSampler(t).fit().integer_weights(P).astype(float)
+    best = ExactSampler(t).predict(P)
+    S = space(domain, problem)
+    solved = 0
+    for k in range(len(P)):
+        bits = route.solve(W[k], max_nodes=400)
+        if bits is None:
+            continue
+        solved += 1
+        assert S.contains(bits), k
+        assert (W[k] * bits).sum() == pytest.approx((W[k] * best[k]).sum(), abs=1e-9), k
+    assert solved >= 40  # the random frames at least; frames of ties may run past the node limit
+
+
+@pytest.mark.oracle
+@pytest.mark.parametrize("blocks", [10, 12])
+def test_maxsat_takes_the_matching_tier_where_no_circuit_fits(blocks):
+    from fss_sat import load_task
+
+    t = load_task(blocksworld_domain(), blocksworld_problem(blocks))
+    m = MaxSatSampler(t).fit()
+    assert m._circuit is None and m._matching is not None
+    rng = np.random.default_rng(5)
+    P = frames(t.n_features, rng)[:30]
+    got, res = m.predict_with_result(P)
+    solver = MaxSatSampler(t, portfolio=False).predict(P)
+    W = m.integer_weights(P)
+    assert np.array_equal((W * got).sum(axis=1), (W * solver).sum(axis=1))  # the same optimum, in weight units
+    assert all(m.satisfies(row) for row in got) and not res.timed_out.any()
+    assert np.array_equal(res.fast_path, (got == (W > 0)).all(axis=1) & res.fast_path)
+
+
+def test_matching_route_splits_cycles_and_groups_until_valid():
+    """A frame whose best assignment is a 3-cycle with two blocks held: the route must branch on
+    the cycle and the hand, and still return the optimum the solver finds."""
+    from fss_sat import load_task
+
+    t = load_task(blocksworld_domain(), blocksworld_problem(10))
+    m = MaxSatSampler(t).fit()
+    p = dict(zip(t.features, np.where(t.init_bits(), 0.9, 0.1)))  # a clear view of :init
+    p |= {"on(a,b)": 0.99, "on(b,c)": 0.99, "on(c,a)": 0.99, "holding(d)": 0.95, "holding(e)": 0.95}
+    P = np.array([[p[f] for f in t.features]])
+    W = m.integer_weights(P)[0]
+    bits = m._matching.solve(W, max_nodes=64)
+    assert bits is not None and m.satisfies(bits)  # the route itself proved it, after branching
+    solver = MaxSatSampler(t, portfolio=False).predict(P)[0]
+    assert (W * bits).sum() == (W * solver).sum()
+    assert np.array_equal(m.predict(P)[0], bits)
+
+
+def test_frames_of_ties_run_past_the_node_limit_and_go_to_the_solver():
+    """Every probability low: the relaxation prefers cycles of `on` edges (one edge fills two
+    groups), the route gives up at its limit, and the solver answers: still exact."""
+    from fss_sat import load_task
+
+    t = load_task(blocksworld_domain(), blocksworld_problem(10))
+    m = MaxSatSampler(t).fit()
+    P = np.full((1, t.n_features), 0.02)
+    assert m._matching.solve(m.integer_weights(P)[0], max_nodes=64) is None
+    got = m.predict(P)
+    solver = MaxSatSampler(t, portfolio=False).predict(P)
+    W = m.integer_weights(P)
+    assert (W * got).sum() == (W * solver).sum() and m.satisfies(got[0])

@@ -51,6 +51,8 @@ from fss_sat.errors import InputError, SolverError, StateSpaceError
 from fss_sat.samplers.base import MaxSatResult, Sampler, at_threshold, log_odds, rng_of
 from fss_sat.samplers.tiers import (
     AUTO_BANS_PER_FRAME,
+    MATCHING_MAX_NODES,
+    MATCHING_TRIAL,
     SOLVED_CACHE,
     cpsat_backend,
     portfolio_circuit,
@@ -278,6 +280,12 @@ class MaxSatSampler(Sampler):
         self._solver_encoding = base
         self._delegate = delegate
         self._circuit = portfolio_circuit(encoding) if self.portfolio and delegate is None else None
+        self._matching = None
+        if self.portfolio and delegate is None and self._circuit is None:
+            from fss_sat.samplers.matching import MatchingRoute
+
+            self._matching = MatchingRoute.build(self.task.n_features, self.task.index, cons)
+        self._matching_tally = [0, 0]  # frames tried, frames given up (see `_matching_pays`)
         self._pool = pool
         self.cycle_bans_: list[tuple[str, ...]] = pool.bans  # shared by every thread, under the pool's lock
         self._solved = pool.solved
@@ -323,6 +331,12 @@ class MaxSatSampler(Sampler):
         weight (0 always is one)."""
         bound = 0
         greedy = weights > 0
+        if self._matching is not None and self._matching_pays():  # branch and bound, when it proves its answer
+            bits = self._matching.solve(weights, max_nodes=MATCHING_MAX_NODES)
+            self._matching_tally[0] += 1
+            if bits is not None:  # optimal; it is the thresholded state exactly when that one is valid
+                return bits, False, self.fast_path and bool(np.array_equal(bits, greedy)), bound
+            self._matching_tally[1] += 1
         lits = [int(i + 1) if g else -int(i + 1) for i, g in enumerate(greedy)]
         if self.fast_path and s.feas.feasible(lits) and self._cycle_in(greedy) is None:
             return greedy, False, True, bound
@@ -354,6 +368,13 @@ class MaxSatSampler(Sampler):
                 backend = s.strong_backend()
             if timed_out or (deadline is not None and time.perf_counter() > deadline):
                 return self._repair(s, lits), True, False, bound
+
+    def _matching_pays(self) -> bool:
+        """Whether the matching tier still answers most frames: after `MATCHING_TRIAL` frames it
+        is skipped for good once it has given up on half of them (each give-up costs up to
+        `MATCHING_MAX_NODES` relaxations before the solver runs). Either way the answer is exact."""
+        tries, fails = self._matching_tally
+        return tries < MATCHING_TRIAL or 2 * fails < tries
 
     def _repair(self, s: _Solvers, lits: list[int]) -> np.ndarray:
         while True:

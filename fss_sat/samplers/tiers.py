@@ -25,6 +25,13 @@ from fss_sat.solve import make_backend
 #: 0.37 s, while gripper with 35 balls (144 features) compiles in 0.03 s to 39,065 nodes and then
 #: answers a batch frame in a few microseconds, so the cap sits above both.
 PORTFOLIO_MAX_FEATURES = 256
+#: The portfolio's matching tier (`fss_sat.samplers.matching`), for tasks without a circuit: at
+#: most this many assignment relaxations per frame before the frame goes to the solver.
+#: Blocksworld 10 and 12, noisy frames: a median of 1 relaxation, a mean of 5.5, and
+#: 0.33 / 0.37 ms a frame where CP-SAT takes 2.7 ms; frames where every weight ties run past
+#: the limit and go to the solver.
+MATCHING_MAX_NODES = 64
+MATCHING_TRIAL = 16  # frames before the tier may be judged not to pay (`MaxSatSampler._matching_pays`)
 SOLVED_CACHE = 1024  # frames answered from memory per fitted sampler, by their integer weights
 PORTFOLIO_MAX_NODES = 200_000
 
