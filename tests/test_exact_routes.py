@@ -53,7 +53,12 @@ def test_maxsat_circuit_tier_is_optimal_and_flags_the_fast_path(domain, problem)
     assert m._circuit is not None  # these tasks take the circuit tier
     batch, res = m.predict_with_result(P)
     alone = np.array([m.predict(P[k : k + 1])[0] for k in range(len(P))])
-    assert np.array_equal(batch, alone)
+    # alone, a frame of distinct weights may take the matching tier; both are optimal, and a
+    # frame of repeated weights (ties possible) gets the batch's state exactly
+    W = m.integer_weights(P)
+    assert np.array_equal((W * batch).sum(axis=1), (W * alone).sum(axis=1))
+    repeated = np.array([np.unique(w).size < w.size for w in W])
+    assert repeated.sum() >= 17 and np.array_equal(batch[repeated], alone[repeated])
     best = log_likelihood(P, ExactSampler(t).predict(P))
     assert np.allclose(log_likelihood(P, batch), best, atol=1e-6)
     solver = MaxSatSampler(t, portfolio=False).predict(P)

@@ -88,13 +88,17 @@ class CompiledCircuit:
         self._count: int | None = None
         self.threads = max(1, int(threads)) if threads is not None else min(MAX_THREADS, os.cpu_count() or 1)
 
-    def warm(self) -> CompiledCircuit:
+    def warm(self, batch: int = 256) -> CompiledCircuit:
         """Build what the passes build on first use (the marginal pass's scatter matrices, the
-        scalar pass's lists, this thread's value buffers) by one MAP and one marginal pass on a
-        zero frame, so the first real call costs what a warm one does. Returns self."""
-        zero = np.zeros((1, self.n_features))
-        self.map(zero)
-        self.marginals(zero)
+        scalar pass's lists, this thread's value buffers, sized for batches of up to `batch`
+        frames or one chunk) by MAP and marginal passes on zero frames, so the first real call
+        costs what a warm one does. Returns self."""
+        one = np.zeros((1, self.n_features))
+        self.map(one)  # the one-frame pass
+        n = max(2, min(batch, self._chunks(1 << 20, 8)[0].stop))
+        many = np.zeros((n, self.n_features))
+        self.map(many)
+        self.marginals(many)
         return self
 
     # -- sizes -------------------------------------------------------------------

@@ -52,6 +52,8 @@ from fss_sat.samplers.base import MaxSatResult, Sampler, at_threshold, log_odds,
 from fss_sat.samplers.tiers import (
     AUTO_BANS_PER_FRAME,
     MATCHING_MAX_NODES,
+    MATCHING_ONE_FRAME_MIN_NODES,
+    MATCHING_ONE_FRAME_NODES,
     MATCHING_TRIAL,
     SOLVED_CACHE,
     cpsat_backend,
@@ -281,7 +283,7 @@ class MaxSatSampler(Sampler):
         self._delegate = delegate
         self._circuit = portfolio_circuit(encoding) if self.portfolio and delegate is None else None
         self._matching = None
-        if self.portfolio and delegate is None and self._circuit is None:
+        if self.portfolio and delegate is None:  # with a circuit too: it answers single frames of a large one
             from fss_sat.samplers.matching import MatchingRoute
 
             self._matching = MatchingRoute.build(self.task.n_features, self.task.index, cons)
@@ -331,7 +333,7 @@ class MaxSatSampler(Sampler):
         weight (0 always is one)."""
         bound = 0
         greedy = weights > 0
-        if self._matching is not None and self._matching_pays():  # branch and bound, when it proves its answer
+        if self._matching is not None and self._circuit is None and self._matching_pays():  # branch and bound, when it proves its answer
             bits = self._matching.solve(weights, max_nodes=MATCHING_MAX_NODES)
             self._matching_tally[0] += 1
             if bits is not None:  # optimal; it is the thresholded state exactly when that one is valid
@@ -411,6 +413,17 @@ class MaxSatSampler(Sampler):
         ms = np.zeros(N)
         gap = np.zeros(N)
         by_circuit = np.zeros(N, dtype=bool)
+        one = N == 1 and self._circuit is not None and self._matching is not None
+        # a few relaxations beat a big circuit's pass; a frame of repeated weights (where optima
+        # may tie) stays with the circuit, so that a frame alone gets the state it gets in a batch
+        if one and self._circuit.n_nodes > MATCHING_ONE_FRAME_MIN_NODES and np.unique(W[0]).size == W.shape[1]:
+            t0 = time.perf_counter()
+            bits = self._matching.solve(W[0], max_nodes=MATCHING_ONE_FRAME_NODES)
+            if bits is not None:
+                out[0] = bits
+                fast[0] = self.fast_path and bool(np.array_equal(bits, W[0] > 0))
+                ms[0] = (time.perf_counter() - t0) * 1e3
+                return out, MaxSatResult(timed, fast, ms, len(self._pool.bans), gap, by_circuit)
         if self._circuit is not None:  # one batched circuit pass, no solver call per frame
             # The circuit's MAP is the thresholded state whenever that state is valid (it is then
             # optimal, and any other optimum differs only by zero-weight features set true,

@@ -31,6 +31,13 @@ PORTFOLIO_MAX_FEATURES = 256
 #: 0.33 / 0.37 ms a frame where CP-SAT takes 2.7 ms; frames where every weight ties run past
 #: the limit and go to the solver.
 MATCHING_MAX_NODES = 64
+#: A single frame on a circuit of more than `MATCHING_ONE_FRAME_MIN_NODES` nodes tries the
+#: matching tier first, with `MATCHING_ONE_FRAME_NODES` relaxations, then the circuit. Measured
+#: per frame, circuit / matching: blocksworld 8 (85,806 nodes) 0.75 / 0.14 ms, containers p05
+#: (906) 0.18 / 0.13 ms; below about 500 nodes the circuit's scalar pass is the faster one
+#: (tables p03, 132 nodes: 0.12 / 0.20 ms).
+MATCHING_ONE_FRAME_MIN_NODES = 500
+MATCHING_ONE_FRAME_NODES = 8
 MATCHING_TRIAL = 16  # frames before the tier may be judged not to pay (`MaxSatSampler._matching_pays`)
 SOLVED_CACHE = 1024  # frames answered from memory per fitted sampler, by their integer weights
 PORTFOLIO_MAX_NODES = 200_000
