@@ -97,6 +97,7 @@ class CompiledCircuit:
         self.map(one)  # the one-frame pass
         n = max(2, min(batch, self._chunks(1 << 20, 8)[0].stop))
         many = np.zeros((n, self.n_features))
+        many[n // 2 :] = 50.0  # past the linear pass's bound: the log-space marginal pass runs too
         self.map(many)
         self.marginals(many)
         return self
