@@ -141,13 +141,31 @@ class DerivedTable:
         g = self._grounder
         pos = {v: i for i, (v, _) in enumerate(r.params)}
         checks: list[list[LiftedLiteral]] = [[] for _ in range(len(r.params) + 1)]
+        # a positive static literal whose last variable occurs in it once filters that variable's
+        # values through the `:init` index before recursing (the same bindings, in the same order)
+        filters: list[list[tuple[str, int, tuple[str, ...]]]] = [[] for _ in range(len(r.params))]
         for lit in other:
             if not lit.positive and self.defines(lit.atom.predicate):
                 break
-            checks[max((pos[a] + 1 for a in lit.atom.args if a in pos), default=0)].append(lit)
+            depth = max((pos[a] + 1 for a in lit.atom.args if a in pos), default=0)
+            args = lit.atom.args
+            if depth and lit.positive and g.is_static(lit.atom.predicate):
+                var = r.params[depth - 1][0]
+                if args.count(var) == 1:
+                    k = args.index(var)
+                    filters[depth - 1].append((lit.atom.predicate, k, args[:k] + args[k + 1 :]))
+                    continue
+            checks[depth].append(lit)
         domains = [g.objects_of(t) for _, t in r.params]
         env: dict[str, str] = {}
         names = [v for v, _ in r.params]
+
+        def values(depth: int):
+            allowed = None
+            for pred, k, others in filters[depth]:
+                got = g.static_values(pred, k, tuple(env.get(x, x) for x in others))
+                allowed = got if allowed is None else allowed & got
+            return domains[depth] if allowed is None else [o for o in domains[depth] if o in allowed]
 
         def rec(depth: int):
             if any(not g.literal(lit, env) for lit in checks[depth]):
@@ -155,7 +173,7 @@ class DerivedTable:
             if depth == len(names):
                 yield tuple(env[v] for v in names)
                 return
-            for o in domains[depth]:
+            for o in values(depth):
                 env[names[depth]] = o
                 yield from rec(depth + 1)
             env.pop(names[depth], None)

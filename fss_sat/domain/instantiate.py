@@ -47,6 +47,27 @@ class Grounder:
         self.static_true = static_true
         self.derived = None  # a `DerivedTable` once compiled
         self._domains: dict[tuple[str, ...], tuple[str, ...]] = {}
+        self._static_index: dict[tuple[str, int], dict[tuple[str, ...], frozenset[str]]] = {}
+
+    def is_static(self, predicate: str) -> bool:
+        """A predicate decided by `:init` alone (not fluent, derived or equality)."""
+        return predicate != "=" and predicate not in self.fluent and not (
+            self.derived is not None and self.derived.defines(predicate)
+        )
+
+    def static_values(self, predicate: str, position: int, others: tuple[str, ...]) -> frozenset[str]:
+        """The objects `o` for which the static atom `predicate(..., o at position, ...)`, with
+        `others` the remaining arguments in order, is true in `:init` (an index built on first use)."""
+        key = (predicate, position)
+        table = self._static_index.get(key)
+        if table is None:
+            grouped: dict[tuple[str, ...], set[str]] = {}
+            for a in self.static_true:
+                if a.predicate == predicate and len(a.args) > position:
+                    rest = a.args[:position] + a.args[position + 1 :]
+                    grouped.setdefault(rest, set()).add(a.args[position])
+            table = self._static_index[key] = {k: frozenset(v) for k, v in grouped.items()}
+        return table.get(others, frozenset())
 
     def objects_of(self, union: Sequence[str]) -> tuple[str, ...]:
         key = tuple(union)
