@@ -156,7 +156,7 @@ class _Vectorised:
         self.grouped = np.argsort(first, kind="stable")  # actions by first anchor
         self.cols, self.gstart, self.gsize = np.unique(first[self.grouped], return_index=True, return_counts=True)
         self.second = np.fromiter((q for _, q in pairs), dtype=np.int64, count=len(acts))
-        # an anchor's bit read straight from the packed words (word `c // 64`, bit `c % 64`); the
+        # an anchor's bit read straight from the packed bytes (byte `c // 8`, bit `c % 8`); the
         # always-true column F reads the extra all-ones word W that `successors` appends
         self.col_word, self.col_bit = self._bit_of(self.cols)
         self.sec_word, self.sec_bit = self._bit_of(self.second)
@@ -177,10 +177,13 @@ class _Vectorised:
         self.edel = mask_words([e.delete for e in effects], n_words)
 
     def _bit_of(self, cols: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Each column's byte in a row's little-endian bytes and its bit mask there; the
+        always-true column F reads the first byte of the all-ones word appended at W."""
         import numpy as np
 
-        word = np.where(cols >= self.F, self.W, cols // 64)
-        return word, (cols % 64).astype(np.uint64)
+        byte = np.where(cols >= self.F, 8 * self.W, cols // 8)
+        mask = np.where(cols >= self.F, 1, 1 << (cols % 8)).astype(np.uint8)
+        return byte, mask
 
     def successors(self, words: np.ndarray) -> np.ndarray:
         import numpy as np
@@ -188,22 +191,22 @@ class _Vectorised:
         F = self.F
         out = [np.zeros((0, self.W), dtype=np.uint64)]
         step = max(1, _CELLS // (F + 2))
-        one = np.uint64(1)
         for lo in range(0, words.shape[0], step):
             w = words[lo : lo + step]
             wx = np.empty((w.shape[0], self.W + 1), dtype=np.uint64)  # the words and one all-ones word
             wx[:, : self.W] = w
             wx[:, self.W] = ~np.uint64(0)
+            wb = wx.view(np.uint8)  # anchors are read byte-wise: an eighth of the memory traffic
             B = None
             if self.has_cond:  # conditions read bool rows
                 B = np.empty((w.shape[0], F + 2), dtype=bool)
                 B[:, :F] = unpack_rows(w, F)
                 B[:, F] = True
                 B[:, F + 1] = False
-            rr, kk = np.nonzero((wx[:, self.col_word] >> self.col_bit) & one)
+            rr, kk = np.nonzero(wb[:, self.col_word] & self.col_bit)
             r = np.repeat(rr, self.gsize[kk])
             a = self.grouped[_ranges(self.gstart[kk], self.gsize[kk])]
-            hold = ((wx[r, self.sec_word[a]] >> self.sec_bit[a]) & one).astype(bool)  # the second anchor first
+            hold = (wb[r, self.sec_word[a]] & self.sec_bit[a]) != 0  # the second anchor first
             r, a = r[hold], a[hold]
             for plo in range(0, r.size, _PAIRS):
                 out.append(self._apply(w, B, r[plo : plo + _PAIRS], a[plo : plo + _PAIRS]))
