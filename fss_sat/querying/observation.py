@@ -68,7 +68,7 @@ class ObservationModel:
             raise InputError("ObservationModel.fit: answers must be probabilities (numbers or None)") from None
         if pv.size and ((pv < 0) | (pv > 1)).any():
             bad = pv[(pv < 0) | (pv > 1)][0]
-            raise InputError(f"ObservationModel.fit: answer {bad!r} is outside [0, 1]")
+            raise InputError(f"ObservationModel.fit: answer {float(bad)!r} is outside [0, 1]")
         tv = t[keep]
         if not all(isinstance(x, (bool, np.bool_)) or x in (0, 1) for x in tv):
             raise InputError("ObservationModel.fit: truths must be booleans")
