@@ -165,3 +165,31 @@ def test_frames_of_ties_run_past_the_node_limit_and_go_to_the_solver():
     solver = MaxSatSampler(t, portfolio=False).predict(P)
     W = m.integer_weights(P)
     assert (W * got).sum() == (W * solver).sum() and m.satisfies(got[0])
+
+
+@pytest.mark.ipc
+@pytest.mark.oracle
+@pytest.mark.parametrize("folder,problem", [("driverlog", "p01.pddl"), ("snake-opt18-strips", None),
+                                            ("ricochet-robots-opt23-adl", None), ("settlers-opt18-adl", None)])
+def test_matching_tier_on_ipc_problems_nobody_here_wrote(folder, problem):
+    """IPC files where the portfolio takes the matching tier (no circuit fits): the same optimum
+    as the solver route on noisy and constant frames, and valid states."""
+    from conftest import ROOT
+
+    from fss_sat import load_task
+
+    d = ROOT / "tests" / "data" / "ipc_dev" / folder
+    problem = problem or next(p.name for p in sorted(d.glob("*.pddl")) if p.name != "domain.pddl")
+    t = load_task(d / "domain.pddl", d / problem)
+    m = MaxSatSampler(t).fit()
+    assert m._circuit is None and m._matching is not None
+    rng = np.random.default_rng(6)
+    P = np.concatenate([1 / (1 + np.exp(-rng.normal(0, 2.5, (6, t.n_features)))),
+                        np.full((1, t.n_features), 0.2), np.full((1, t.n_features), 0.8)])
+    got = m.predict(P)
+    solver, res = MaxSatSampler(t, portfolio=False).predict_with_result(P)
+    assert not res.timed_out.any()
+    W = m.integer_weights(P)
+    assert np.array_equal((W * got).sum(axis=1), (W * solver).sum(axis=1))
+    assert all(m.satisfies(row) for row in got)
+    assert m._matching_tally[0] >= 6  # the tier answered (it gives up only past its node limit)
