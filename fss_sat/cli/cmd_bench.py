@@ -243,27 +243,14 @@ def run_active(args) -> int:
     `active_prompts.png` under `--plots`."""
     import time
 
-    from fss_sat.cli.common import console, progress_bar, show_progress
+    from fss_sat.cli.common import progress_bar, show_progress
     from fss_sat.evaluation.active import active_table, plot_active, run_active_bench
-    from fss_sat.io import write_text
 
     cfg = active_config_from_args(args)
     t0 = time.perf_counter()
     with progress_bar("bench --active", enabled=show_progress()) as bar:  # active runs; only on a terminal
         rows = run_active_bench(cfg, progress=bar, status=bar.describe)
-    table = active_table(rows, time.perf_counter() - t0)
-    text = json.dumps(rows, indent=2) + "\n"
-    if args.json == "-":
-        sys.stderr.write(table)
-        sys.stdout.write(text)
-    else:
-        sys.stdout.write(table)
-        if args.json:
-            write_text(args.json, text)
-    if args.plots:
-        path = plot_active(rows, Path(args.plots) / "active_prompts.png")
-        console(stderr=True).print(f"wrote {path}")
-    return 0
+    return _emit(args, active_table(rows, time.perf_counter() - t0), rows, lambda d: plot_active(rows, d / "active_prompts.png"))
 
 
 def speed_config_from_args(args):
@@ -302,15 +289,22 @@ def run_speed_bench(args) -> int:
     `speed_curve.png` under `--plots`."""
     import time
 
-    from fss_sat.cli.common import console, progress_bar, show_progress
+    from fss_sat.cli.common import progress_bar, show_progress
     from fss_sat.evaluation.speed import plot_speed, run_speed, speed_table
-    from fss_sat.io import write_text
 
     cfg = speed_config_from_args(args)
     t0 = time.perf_counter()
     with progress_bar("bench --speed", enabled=show_progress()) as bar:  # tasks measured; only on a terminal
         rows = run_speed(cfg, progress=bar, status=bar.describe, domains_dir=args.domains_dir)
-    table = speed_table(rows, time.perf_counter() - t0)
+    return _emit(args, speed_table(rows, time.perf_counter() - t0), rows, lambda d: plot_speed(rows, d / "speed_curve.png"))
+
+
+def _emit(args, table: str, rows: list, plot) -> int:
+    """The table on stdout (stderr under `--json -`, which puts the rows on stdout), the rows
+    as JSON under `--json FILE`, and `plot(folder)` under `--plots`."""
+    from fss_sat.cli.common import console
+    from fss_sat.io import write_text
+
     text = json.dumps(rows, indent=2) + "\n"
     if args.json == "-":
         sys.stderr.write(table)
@@ -320,6 +314,5 @@ def run_speed_bench(args) -> int:
         if args.json:
             write_text(args.json, text)
     if args.plots:
-        path = plot_speed(rows, Path(args.plots) / "speed_curve.png")
-        console(stderr=True).print(f"wrote {path}")
+        console(stderr=True).print(f"wrote {plot(Path(args.plots))}")
     return 0

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from fss_sat.errors import InputError, StateSpaceError
+from fss_sat.errors import InputError
 from fss_sat.evaluation.bench import ProblemRef
 
 DEFAULT_ACTIVE_PROBLEMS: tuple[str, ...] = ("tables/p03", "hanoi/p03", "blocksworld/p03")
@@ -121,11 +121,10 @@ def run_active_bench(
 
     from fss_sat.domain import load_task
     from fss_sat.evaluation import metrics as M
-    from fss_sat.evaluation.bench import _noise_model, seed_frames
+    from fss_sat.evaluation.bench import _noise_model, problem_oracle, seed_frames
     from fss_sat.querying import ObservationModel, TransitionPrior, active_query
     from fss_sat.samplers import CompiledSampler
     from fss_sat.samplers.base import check_threshold, log_odds
-    from fss_sat.statespace import StateSpace
 
     check_config(cfg)
     t = check_threshold(cfg.threshold)
@@ -139,12 +138,7 @@ def run_active_bench(
         if status is not None:
             status(f"{ref.domain}/{ref.problem}: BFS and compiling")
         task = load_task(ref.domain_path, ref.problem_path)
-        try:
-            space = StateSpace.build(task, max_states=cfg.max_states)
-        except StateSpaceError:
-            space = None
-        judge = M.validity_judge(task, space=space) if space is not None else M.constraint_judge(task)
-        keep = ~M.dead_atoms(task, space)
+        _, judge, keep = problem_oracle(task, cfg.max_states)
         sampler = CompiledSampler(task, threshold=t, fallback=False, max_states=cfg.max_states).fit()
         circuit = sampler.compiled_
         dead, constant = sampler.fixed_features()

@@ -230,6 +230,21 @@ def seed_frames(task, model, seed: int, frames: int, train_frames: int, fail_pro
     return train, test, P_train, P
 
 
+def problem_oracle(task, max_states: int):
+    """`(space, judge, keep)` for one problem: its BFS `StateSpace` (None past `max_states`),
+    the validity judge (BFS reachability, else the complete constraint set) and the mask of
+    atoms that are not dead, as every benchmark of this package scores them."""
+    from fss_sat.evaluation import metrics as M
+    from fss_sat.statespace import StateSpace
+
+    try:
+        space = StateSpace.build(task, max_states=max_states)
+    except StateSpaceError:
+        space = None
+    judge = M.validity_judge(task, space=space) if space is not None else M.constraint_judge(task)
+    return space, judge, ~M.dead_atoms(task, space)
+
+
 def _noise_model(est: Any, task):
     from fss_sat.evaluation.estimators import preset
     from fss_sat.evaluation.vision import VISION_PRESETS, vision_preset
@@ -293,7 +308,6 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: fl
     from fss_sat.evaluation import metrics as M
     from fss_sat.evaluation.batch import SamplerJob, run_many
     from fss_sat.evaluation.estimators import fraction_false
-    from fss_sat.statespace import StateSpace
 
     results: list[BenchResult] = []
     notes: list[ProblemNote] = []
@@ -310,12 +324,7 @@ def _run(cfg: BenchConfig, spec, thresholds, dask, progress, status, t_start: fl
         if status is not None:
             status(f"{ref.domain}/{ref.problem}: BFS and random walks")
         task = load_task(ref.domain_path, ref.problem_path)
-        try:
-            space = StateSpace.build(task, max_states=cfg.max_states)
-        except StateSpaceError:
-            space = None
-        judge = M.validity_judge(task, space=space) if space is not None else M.constraint_judge(task)
-        keep = ~M.dead_atoms(task, space)
+        space, judge, keep = problem_oracle(task, cfg.max_states)
         skipped = tuple(s for s in cfg.samplers if s == "exact" and space is None)
         samplers = [s for s in cfg.samplers if s not in skipped]
         ll_source = "exact"

@@ -376,7 +376,8 @@ def _split_all_true(features: list[int]) -> list[tuple[frozenset[int], frozenset
 
 def _cycle(tails: list[int], heads: list[int]) -> list[int] | None:
     """The positions of the edges of a directed cycle among edges `tails[k] -> heads[k]`, or None
-    (iterative DFS, nodes and edges in the given order: deterministic)."""
+    (iterative DFS, nodes and edges in the given order: deterministic). `constraints.base.find_cycle`
+    does the same on atom names; this one runs at every branch-and-bound node, on ints."""
     out: dict[int, list[int]] = {}
     for k, u in enumerate(tails):
         out.setdefault(u, []).append(k)
