@@ -51,6 +51,12 @@ MAX_THREADS = 4
 INT32_BUDGET = 2**31 - 2**24
 MAP_MIN_SCALE = 1e6  # weight units per nat below which MAP runs in float64
 MAP_MAX_SCALE = 1e9
+#: a marginal batch is split across the threads from this many node-frames (nodes x frames),
+#: each chunk at least `MIN_CHUNK` frames. Measured, 200 frames on 2 threads, one chunk /
+#: split: blocksworld 8 (85,806 nodes) 4,492 / 8,106 frames/s; blocksworld 6 (6,844 nodes)
+#: 42,512 / 22,665 (small levels hold the GIL between numpy calls)
+SPLIT_MIN_WORK = 8_000_000
+MIN_CHUNK = 32
 #: one frame on a circuit of at most this many nodes takes the scalar pass (tables 8x6, 450
 #: nodes: 0.1 ms against 1.1 ms for the per-level numpy pass)
 SCALAR_MAX_NODES = 2_000
@@ -84,22 +90,25 @@ class CompiledCircuit:
         self._levels = _levels(circuit)
         self._scatter: list[Any] | None = None
         self._local = threading.local()  # per-thread value buffers
+        self._pool: ThreadPoolExecutor | None = None  # built on first use (`_executor`)
+        self._pool_pid = 0
+        self._pool_lock = threading.Lock()
         self._scalar: tuple[list[int], list[int], list[int]] | None = None
         self._count: int | None = None
         self.threads = max(1, int(threads)) if threads is not None else min(MAX_THREADS, os.cpu_count() or 1)
 
     def warm(self, batch: int = 256) -> CompiledCircuit:
         """Build what the passes build on first use (the marginal pass's scatter matrices, the
-        scalar pass's lists, this thread's value buffers, sized for batches of up to `batch`
-        frames or one chunk) by MAP and marginal passes on zero frames, so the first real call
+        scalar pass's lists, this thread's and the pass threads' value buffers, sized for
+        batches of up to `batch` frames) by MAP and marginal passes on zero frames, so the first real call
         costs what a warm one does. Returns self."""
         one = np.zeros((1, self.n_features))
         self.map(one)  # the one-frame pass
-        n = max(2, min(batch, self._chunks(1 << 20, 8)[0].stop))
+        n = max(2, min(batch, self._chunks(1 << 20, 8)[0].stop * self.threads))  # a full chunk per pass thread
         many = np.zeros((n, self.n_features))
-        many[n // 2 :] = 50.0  # past the linear pass's bound: the log-space marginal pass runs too
         self.map(many)
-        self.marginals(many)
+        self.marginals(many)  # the linear-space pass
+        self.marginals(many + 50.0)  # past the linear pass's bound: the log-space pass
         return self
 
     # -- sizes -------------------------------------------------------------------
@@ -121,14 +130,22 @@ class CompiledCircuit:
             raise InputError("weights must be finite (clip probabilities before taking log-odds)")
         return arr
 
-    def _chunks(self, N: int, per_node: int, itemsize: int = 8) -> list[slice]:
-        """Frame slices; `per_node`: bytes kept per node and frame for the whole pass."""
+    def _chunks(self, N: int, per_node: int, itemsize: int = 8, split: bool = False) -> list[slice]:
+        """Frame slices of equal sizes; `per_node`: bytes kept per node and frame for the whole
+        pass. With `split`, a batch of at least `SPLIT_MIN_WORK` node-frames gets at least one
+        chunk per thread (the marginal pass; MAP's cheaper one loses more to the threads than
+        it gains)."""
         if self.chunk:
             size = self.chunk
         else:
             size = min(8192, max(16, self.level_bytes // (itemsize * self._max_width)))
             size = min(size, max(1, self.max_bytes // max(1, self.n_nodes * per_node)))
         size = max(1, min(N, size))
+        k = max(1, -(-N // size))  # equal sizes: the last thread is not left waiting on a short tail
+        if split and self.n_nodes * N >= SPLIT_MIN_WORK:
+            k = max(k, min(self.threads, N // MIN_CHUNK))
+            k = -(-k // self.threads) * self.threads if k > 1 else 1
+        size = max(1, -(-N // k))
         return [slice(lo, min(N, lo + size)) for lo in range(0, N, size)]
 
     # -- upward pass --------------------------------------------------------------
@@ -195,9 +212,19 @@ class CompiledCircuit:
             for sl in slices:
                 fn(sl)
             return
-        with ThreadPoolExecutor(max_workers=min(self.threads, len(slices))) as pool:
-            for f in [pool.submit(fn, sl) for sl in slices]:
-                f.result()
+        pool = self._executor()
+        for f in [pool.submit(fn, sl) for sl in slices]:
+            f.result()
+
+    def _executor(self) -> ThreadPoolExecutor:
+        """The pass threads, kept between calls so that their value buffers are too (fresh
+        threads each call paid fresh pages: blocksworld 8's first marginal batch after `fit`
+        cost 4.6 times a warm one). A forked child builds its own: threads do not survive a fork."""
+        with self._pool_lock:
+            if self._pool is None or self._pool_pid != os.getpid():
+                self._pool = ThreadPoolExecutor(max_workers=self.threads, thread_name_prefix="fss-sat-pass")
+                self._pool_pid = os.getpid()
+            return self._pool
 
     def log_partition(self, W: Any) -> np.ndarray:
         """`log sum_{valid x} exp(x . w)` per frame."""
@@ -379,7 +406,7 @@ class CompiledCircuit:
                     M = self._marginals_chunk(Wt)
                 out[np.ix_(rows[sl], order)] = M.T
 
-            self._run(chunk, self._chunks(rows.size, 8))
+            self._run(chunk, self._chunks(rows.size, 8, split=True))
         return np.clip(out, 0.0, 1.0)
 
     def sample(self, W: Any, n: int = 1, random_state: Any = None) -> np.ndarray:

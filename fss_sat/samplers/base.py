@@ -80,6 +80,17 @@ def log_odds(P: np.ndarray, threshold: float) -> np.ndarray:
     return logit(P) - float(logit(threshold))
 
 
+def distinct_weights(W: np.ndarray) -> np.ndarray:
+    """Per frame (row of `W`), whether no two features have the same weight. Exact routes may
+    break a tie between optimal states differently; the samplers send a frame with repeated
+    weights to one route whatever its batch, so a frame alone gets its batch's state."""
+    W = np.asarray(W)
+    if W.shape[0] == 0 or W.shape[1] < 2:
+        return np.ones(W.shape[0], dtype=bool)
+    S = np.sort(W, axis=1)
+    return ~(S[:, 1:] == S[:, :-1]).any(axis=1)
+
+
 def log_likelihood(P: np.ndarray, states: np.ndarray) -> np.ndarray:
     """`sum_i x_i log p_i + (1 - x_i) log(1 - p_i)` per row, with the documented clipping."""
     q = np.clip(np.asarray(P, dtype=float), EPS, 1 - EPS)

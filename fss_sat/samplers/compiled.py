@@ -27,7 +27,7 @@ import numpy as np
 from fss_sat.compiled import Circuit, CompileConfig, CompiledCircuit, compile_circuit
 from fss_sat.errors import InputError, SolverError
 from fss_sat.samplers import fallback as _fallback
-from fss_sat.samplers.base import MaxSatResult, Sampler, at_threshold, log_odds
+from fss_sat.samplers.base import MaxSatResult, Sampler, at_threshold, distinct_weights, log_odds
 
 
 class CompiledSampler(Sampler):
@@ -79,9 +79,16 @@ class CompiledSampler(Sampler):
                 "CompiledSampler: fallback must be True, False, None, a sampler or a zero-argument factory, "
                 f"got {self.fallback!r}"
             )
+        cons = constraints
         try:
+            if self.route in ("auto", "cnf") and cons is None:  # derived here: the matching root reads them too
+                from fss_sat.constraints.base import ConstraintConfig
+                from fss_sat.constraints.derive import derive_constraints
+
+                cfg = ConstraintConfig(cooc_max_states=self.max_states)
+                cons = derive_constraints(self.task, rules=self.rules, cooc_states=states, config=cfg)
             circuit = compile_circuit(
-                self.task, route=self.route, rules=self.rules, cooc_states=states, constraints=constraints,
+                self.task, route=self.route, rules=self.rules, cooc_states=states, constraints=cons,
                 config=self.config, space=space, max_states=self.max_states, progress=progress,
             )
         except SolverError as err:
@@ -98,10 +105,12 @@ class CompiledSampler(Sampler):
             self.circuit_: Circuit | None = None
             self.compiled_: CompiledCircuit | None = None
             self.fallback_: Any = fb
+            self._roots = None
         else:
             self.circuit_ = circuit
             self.compiled_ = CompiledCircuit(circuit).warm()  # the first predict costs what a warm one does
             self.fallback_ = None
+            self._roots = _matching_roots(self.task, cons, circuit) if self.route in ("auto", "cnf") else None
         self.fitted_ = True
         if self.compiled_ is not None:  # the sampler's own path once (validation, log-odds, the pass)
             self.predict(np.full((1, self.task.n_features), 0.5))
@@ -142,10 +151,27 @@ class CompiledSampler(Sampler):
             res = res or _exact_result(arr.shape[0], 0.0)
         else:
             t0 = time.perf_counter()
-            out = self.compiled_.map(log_odds(arr, self.threshold))
+            out = self._map(log_odds(arr, self.threshold))
             res = _exact_result(arr.shape[0], (time.perf_counter() - t0) * 1e3 / max(1, arr.shape[0]))
         self._record(result_=res)
         return out, res
+
+    def _map(self, W: np.ndarray) -> np.ndarray:
+        """The exact MAP of log-odds `W`: frames of distinct weights whose matching root is a
+        valid state take it (optimal, with its proof), the rest take the circuit's pass."""
+        roots = self._roots
+        if roots is None or W.shape[0] == 0:
+            return self.compiled_.map(W)
+        out = np.zeros(W.shape, dtype=bool)
+        rest = ~distinct_weights(W)
+        tried = np.flatnonzero(~rest)
+        if tried.size:
+            states, solved = roots.solve(W[tried])
+            out[tried[solved]] = states[solved]
+            rest[tried[~solved]] = True
+        if rest.any():
+            out[rest] = self.compiled_.map(W[rest])
+        return out
 
     def predict_proba(self, P: np.ndarray) -> np.ndarray:
         """Exact constrained marginals `P(x_i = 1 | psi, valid)`; `marginals_exact_` says so."""
@@ -188,6 +214,21 @@ class CompiledSampler(Sampler):
                 "so no log partition"
             )
         return self.compiled_.log_partition(log_odds(arr, self.threshold))
+
+
+def _matching_roots(task: Any, constraints: Any, circuit: Circuit) -> Any:
+    """The batched matching root (`fss_sat.samplers.matching_batch`) for a circuit past
+    `MATCHING_BATCH_MIN_NODES` nodes whose constraints it can take, else None. The circuit and
+    the route then describe the same valid states: both come from these constraints."""
+    from fss_sat.samplers.tiers import MATCHING_BATCH_MIN_NODES
+
+    if constraints is None or circuit.n_nodes <= MATCHING_BATCH_MIN_NODES:
+        return None
+    from fss_sat.samplers.matching import MatchingRoute
+    from fss_sat.samplers.matching_batch import RootBatch
+
+    route = MatchingRoute.build(task.n_features, task.index, constraints)
+    return None if route is None else RootBatch(route)
 
 
 def _exact_result(n: int, ms: float) -> MaxSatResult:

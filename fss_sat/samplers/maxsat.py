@@ -48,9 +48,10 @@ import numpy as np
 from fss_sat.constraints.base import Constraint, ConstraintConfig, find_cycle
 from fss_sat.encode import Encoding, encode
 from fss_sat.errors import InputError, SolverError, StateSpaceError
-from fss_sat.samplers.base import MaxSatResult, Sampler, at_threshold, log_odds, rng_of
+from fss_sat.samplers.base import MaxSatResult, Sampler, at_threshold, distinct_weights, log_odds, rng_of
 from fss_sat.samplers.tiers import (
     AUTO_BANS_PER_FRAME,
+    MATCHING_BATCH_MIN_NODES,
     MATCHING_MAX_NODES,
     MATCHING_ONE_FRAME_MIN_NODES,
     MATCHING_ONE_FRAME_NODES,
@@ -287,6 +288,11 @@ class MaxSatSampler(Sampler):
             from fss_sat.samplers.matching import MatchingRoute
 
             self._matching = MatchingRoute.build(self.task.n_features, self.task.index, cons)
+        self._roots = None
+        if self._matching is not None:  # the matching route's root for a whole batch at once
+            from fss_sat.samplers.matching_batch import RootBatch
+
+            self._roots = RootBatch(self._matching)
         self._matching_tally = [0, 0]  # frames tried, frames given up (see `_matching_pays`)
         self._pool = pool
         self.cycle_bans_: list[tuple[str, ...]] = pool.bans  # shared by every thread, under the pool's lock
@@ -416,7 +422,7 @@ class MaxSatSampler(Sampler):
         one = N == 1 and self._circuit is not None and self._matching is not None
         # a few relaxations beat a big circuit's pass; a frame of repeated weights (where optima
         # may tie) stays with the circuit, so that a frame alone gets the state it gets in a batch
-        if one and self._circuit.n_nodes > MATCHING_ONE_FRAME_MIN_NODES and np.unique(W[0]).size == W.shape[1]:
+        if one and self._circuit.n_nodes > MATCHING_ONE_FRAME_MIN_NODES and distinct_weights(W)[0]:
             t0 = time.perf_counter()
             bits = self._matching.solve(W[0], max_nodes=MATCHING_ONE_FRAME_NODES)
             if bits is not None:
@@ -429,27 +435,53 @@ class MaxSatSampler(Sampler):
             # optimal, and any other optimum differs only by zero-weight features set true,
             # which the circuit's ties send to false), so it doubles as the fast-path test.
             t0 = time.perf_counter()
-            out = self._circuit.map(W / self.scale)
+            rest = np.ones(N, dtype=bool)
+            if N > 1 and self._roots is not None and self._circuit.n_nodes > MATCHING_BATCH_MIN_NODES:
+                # a big circuit's pass costs more than the batched root relaxation: the frames
+                # whose root is a valid state (optimal, with its proof) skip the circuit
+                rest = ~distinct_weights(W)
+                roots, solved = self._roots.solve(W[~rest])
+                out[~rest] = roots
+                rest[np.flatnonzero(~rest)[~solved]] = True
+            if rest.any():
+                out[rest] = self._circuit.map(W[rest] / self.scale)
             if self.fast_path:
                 fast = (out == (W > 0)).all(axis=1)
-            by_circuit = ~fast
+            by_circuit = rest & ~fast
             ms[:] = (time.perf_counter() - t0) * 1e3 / max(1, N)
             return out, MaxSatResult(timed, fast, ms, len(self._pool.bans), gap, by_circuit)
         pool = self._pool
         s = pool.solvers()
+        t0 = time.perf_counter()
+        hits: dict[int, tuple] = {}
+        for r in range(N):
+            hit = pool.cached(W[r].tobytes())  # a frame solved before (an estimator seeing nothing repeats itself)
+            if hit is not None:
+                hits[r] = hit
+        todo = np.array([r for r in range(N) if r not in hits], dtype=np.int64)
+        by_root = np.zeros(N, dtype=bool)
+        if todo.size > 1 and self._roots is not None and self._matching_pays():
+            roots, solved = self._roots.solve(W[todo])  # optimal where solved, with its proof
+            by_root[todo[solved]] = True
+            out[todo[solved]] = roots[solved]
+            self._matching_tally[0] += int(solved.sum())
+        root_ms = (time.perf_counter() - t0) * 1e3 / max(1, N)
         for r in range(N):
             t0 = time.perf_counter()
-            key = W[r].tobytes()  # a frame solved before (an estimator seeing nothing repeats itself)
-            hit = pool.cached(key)
-            if hit is not None:
-                out[r], timed[r], gap[r] = hit
+            key = W[r].tobytes()
+            if r in hits:
+                out[r], timed[r], gap[r] = hits[r]
+            elif by_root[r]:
+                fast[r] = self.fast_path and bool(np.array_equal(out[r], W[r] > 0))
+                if not fast[r]:
+                    pool.remember(key, (out[r].copy(), False, 0.0))
             else:
                 pool.sync(s)  # bans other threads found meanwhile
                 out[r], timed[r], fast[r], g = self._solve_frame(s, W[r])
                 gap[r] = g / self.scale if timed[r] else 0.0
                 if not fast[r]:
                     pool.remember(key, (out[r].copy(), timed[r], gap[r]))
-            ms[r] = (time.perf_counter() - t0) * 1e3
+            ms[r] = (time.perf_counter() - t0) * 1e3 + root_ms
         return out, MaxSatResult(timed, fast, ms, len(pool.bans), gap, by_circuit)
 
     # ---------------------------------------------------------------- marginals

@@ -38,6 +38,12 @@ MATCHING_MAX_NODES = 64
 #: (tables p03, 132 nodes: 0.12 / 0.20 ms).
 MATCHING_ONE_FRAME_MIN_NODES = 500
 MATCHING_ONE_FRAME_NODES = 8
+#: A batch on a circuit of more than `MATCHING_BATCH_MIN_NODES` nodes first takes the matching
+#: route's root relaxation for all its frames at once (`fss_sat.samplers.matching_batch`); the
+#: frames it does not prove go through the circuit. Measured per frame in batches of 200 noisy
+#: frames, circuit alone / root first: blocksworld 6 (6,844 nodes) 0.018 / 0.025 ms, blocksworld
+#: 8 (85,806 nodes) 0.176 / 0.033 ms.
+MATCHING_BATCH_MIN_NODES = 20_000
 MATCHING_TRIAL = 16  # frames before the tier may be judged not to pay (`MaxSatSampler._matching_pays`)
 SOLVED_CACHE = 1024  # frames answered from memory per fitted sampler, by their integer weights
 PORTFOLIO_MAX_NODES = 200_000
