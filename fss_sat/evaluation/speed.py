@@ -76,7 +76,7 @@ SPEED_KEYS: tuple[str, ...] = (
     "part", "task", "spec", "domain", "features", "sampler", "fit_s", "per_frame_ms", "batch_ms_per_frame",
     "ratio_per_frame", "ratio_batch", "marginals_frames_per_s", "marginals_ms_per_frame", "ratio_marginals",
     "marginals_frames", "first_warm_map", "first_warm_marginals", "mismatches", "frames_checked",
-    "max_objective_diff", "invalid", "timeouts", "fast_path", "by_circuit", "frames", "repeats", "batch",
+    "max_objective_diff", "invalid", "timeouts", "fast_path", "by_circuit", "by_matching", "frames", "repeats", "batch",
     "fallback", "error", "note", "meets_cap", "cap_detail",
 )
 
@@ -257,6 +257,7 @@ class _Run:
         self.frames_routed = 0
         self.fast = 0
         self.circuit = 0
+        self.matching = 0
         self.timeouts = 0
 
     def timed_predict(self, P: np.ndarray) -> tuple[np.ndarray, float]:
@@ -268,6 +269,7 @@ class _Run:
             self.frames_routed += len(res.fast_path)
             self.fast += int(np.sum(res.fast_path))
             self.circuit += int(np.sum(res.by_circuit)) if res.by_circuit is not None else 0
+            self.matching += int(np.sum(res.by_matching)) if res.by_matching is not None else 0
             self.timeouts += int(np.sum(res.timed_out))
         return X, dt
 
@@ -503,13 +505,14 @@ def _table_rows(st: SpeedTask, cfg: SpeedConfig) -> list[dict[str, Any]]:
         if name != "greedy" and r.sampler is not None:
             row.update(mismatches=bad, frames_checked=checked, max_objective_diff=worst, timeouts=r.timeouts,
                        fast_path=r.fast / r.frames_routed if r.frames_routed else None,
-                       by_circuit=r.circuit / r.frames_routed if r.frames_routed else None)
+                       by_circuit=r.circuit / r.frames_routed if r.frames_routed else None,
+                       by_matching=r.matching / r.frames_routed if r.frames_routed else None)
         if name == "compiled" and r.sampler is not None:
             row.update(marg)
             row["ratio_marginals"] = _ratio(marg.get("marginals_ms_per_frame"), g_batch_ms)
             row["first_warm_map"] = _ratio(first_map, batch)
             if not r.fallback:
-                row["fast_path"] = row["by_circuit"] = None  # the circuit answers every frame
+                row["fast_path"] = None  # no fast path: the matching relaxation or the circuit answers
         rows.append(row)
     for row in rows:
         row["meets_cap"], row["cap_detail"] = meets_cap(row)

@@ -43,9 +43,13 @@ def speed_table(rows: list[dict[str, Any]], seconds: float | None = None) -> str
         if r["note"]:
             notes.append(f"{what}: {r['note']}")
         if r["sampler"] == "maxsat" and r["fast_path"] is not None:
-            solver = 1.0 - r["fast_path"] - (r["by_circuit"] or 0.0)
-            notes.append(f"{what}: frames by the fast path {r['fast_path']:.0%}, the circuit {r['by_circuit'] or 0.0:.0%}, "
+            solver = max(0.0, 1.0 - r["fast_path"] - (r["by_circuit"] or 0.0) - (r.get("by_matching") or 0.0))
+            notes.append(f"{what}: frames by the fast path {r['fast_path']:.0%}, the matching tier "
+                         f"{r.get('by_matching') or 0.0:.0%}, the circuit {r['by_circuit'] or 0.0:.0%}, "
                          f"the solver {solver:.0%}; timeouts {r['timeouts']}")
+        if r["sampler"] == "compiled" and not r.get("fallback") and r.get("by_matching") is not None:
+            notes.append(f"{what}: frames by the matching relaxation {r['by_matching']:.0%}, "
+                         f"the circuit {r['by_circuit'] or 0.0:.0%}")
         if r["marginals_frames"] is not None and r["marginals_frames"] < r["batch"]:
             notes.append(f"{what}: marginals on batches of {r['marginals_frames']} frames (the budget)")
         if r["invalid"]:

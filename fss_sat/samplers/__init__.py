@@ -43,13 +43,13 @@ if TYPE_CHECKING:  # names for static analysers (re-exported lazily through __al
 
 def _maxsat_fallback(sampler: Any) -> Any:
     """`CompiledSampler`'s default fallback: MaxSAT with its backend, rules, threshold, timeout
-    and state cap (unfitted; the compiled sampler fits it). No circuit tier: the circuit is
-    what just failed to compile."""
+    and state cap (unfitted; the compiled sampler fits it). Every portfolio tier but the
+    circuit, which is what just failed to compile: the fast path, the matching tier, the solver."""
     from fss_sat.samplers.maxsat import MaxSatSampler
 
     return MaxSatSampler(
         sampler.task, backend=sampler.backend, rules=sampler.rules, threshold=sampler.threshold,
-        timeout=sampler.timeout, max_states=sampler.max_states, portfolio=False,
+        timeout=sampler.timeout, max_states=sampler.max_states, portfolio="no-circuit",
     )
 
 

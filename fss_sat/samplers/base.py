@@ -60,6 +60,7 @@ class MaxSatResult:
     cycle_bans: int  # size of the lazy cycle-ban pool after the call
     gap_bound: np.ndarray | None = None  # float[N]: nats the state may be below the optimum (0: optimal)
     by_circuit: np.ndarray | None = None  # bool[N]: answered by the portfolio's compiled circuit
+    by_matching: np.ndarray | None = None  # bool[N]: answered by the matching tier (its proof with it)
 
     @property
     def n_timed_out(self) -> int:
@@ -133,6 +134,7 @@ _PARAM_RULES: dict[str, tuple[Callable[[Any], bool], str]] = {
     "scale": (lambda v: is_real(v) and math.isfinite(v) and v >= 1, "a finite number of at least 1"),
     "max_states": (_positive_int, "a positive integer"),
     "marginal_samples": (_positive_int, "a positive integer"),
+    "portfolio": (lambda v: isinstance(v, bool) or v == "no-circuit", "True, False or 'no-circuit'"),
 }
 
 #: the largest `|w|` in nats: `logit(1 - EPS) - logit(t)` with `t` in [EPS, 1 - EPS]

@@ -28,6 +28,7 @@ from fss_sat.compiled import Circuit, CompileConfig, CompiledCircuit, compile_ci
 from fss_sat.errors import InputError, SolverError
 from fss_sat.samplers import fallback as _fallback
 from fss_sat.samplers.base import MaxSatResult, Sampler, at_threshold, distinct_weights, log_odds
+from fss_sat.samplers.tiers import MATCHING_BATCH_MIN_NODES, MATCHING_EXPAND_MIN_NODES
 
 
 class CompiledSampler(Sampler):
@@ -151,27 +152,29 @@ class CompiledSampler(Sampler):
             res = res or _exact_result(arr.shape[0], 0.0)
         else:
             t0 = time.perf_counter()
-            out = self._map(log_odds(arr, self.threshold))
-            res = _exact_result(arr.shape[0], (time.perf_counter() - t0) * 1e3 / max(1, arr.shape[0]))
+            out, matched = self._map(log_odds(arr, self.threshold))
+            res = _exact_result(arr.shape[0], (time.perf_counter() - t0) * 1e3 / max(1, arr.shape[0]), matched)
         self._record(result_=res)
         return out, res
 
-    def _map(self, W: np.ndarray) -> np.ndarray:
-        """The exact MAP of log-odds `W`: frames of distinct weights whose matching root is a
-        valid state take it (optimal, with its proof), the rest take the circuit's pass."""
+    def _map(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(states, matched): the exact MAP of log-odds `W`. On a circuit past
+        `MATCHING_BATCH_MIN_NODES` nodes, frames of distinct weights whose batched matching
+        relaxation proves a valid state optimal take it (`matched`), the rest take the circuit's
+        pass. Whether a frame is matched depends on the frame alone, not on its batch."""
         roots = self._roots
+        matched = np.zeros(W.shape[0], dtype=bool)
         if roots is None or W.shape[0] == 0:
-            return self.compiled_.map(W)
+            return self.compiled_.map(W), matched
         out = np.zeros(W.shape, dtype=bool)
-        rest = ~distinct_weights(W)
-        tried = np.flatnonzero(~rest)
+        tried = np.flatnonzero(distinct_weights(W))
         if tried.size:
-            states, solved = roots.solve(W[tried])
+            states, solved = roots.solve(W[tried], expand=self.compiled_.n_nodes > MATCHING_EXPAND_MIN_NODES)
             out[tried[solved]] = states[solved]
-            rest[tried[~solved]] = True
-        if rest.any():
-            out[rest] = self.compiled_.map(W[rest])
-        return out
+            matched[tried[solved]] = True
+        if not matched.all():
+            out[~matched] = self.compiled_.map(W[~matched])
+        return out, matched
 
     def predict_proba(self, P: np.ndarray) -> np.ndarray:
         """Exact constrained marginals `P(x_i = 1 | psi, valid)`; `marginals_exact_` says so."""
@@ -220,7 +223,6 @@ def _matching_roots(task: Any, constraints: Any, circuit: Circuit) -> Any:
     """The batched matching root (`fss_sat.samplers.matching_batch`) for a circuit past
     `MATCHING_BATCH_MIN_NODES` nodes whose constraints it can take, else None. The circuit and
     the route then describe the same valid states: both come from these constraints."""
-    from fss_sat.samplers.tiers import MATCHING_BATCH_MIN_NODES
 
     if constraints is None or circuit.n_nodes <= MATCHING_BATCH_MIN_NODES:
         return None
@@ -231,10 +233,12 @@ def _matching_roots(task: Any, constraints: Any, circuit: Circuit) -> Any:
     return None if route is None else RootBatch(route)
 
 
-def _exact_result(n: int, ms: float) -> MaxSatResult:
-    """`result_` of a batch the circuit answered: exact, no timeout, `ms` per frame."""
+def _exact_result(n: int, ms: float, matched: np.ndarray | None = None) -> MaxSatResult:
+    """`result_` of a batch answered exactly (no timeout, `ms` per frame): by the matching
+    relaxation where `matched`, else by the circuit."""
     no = np.zeros(n, dtype=bool)
-    return MaxSatResult(no, no.copy(), np.full(n, ms), 0, np.zeros(n))
+    matched = no.copy() if matched is None else matched
+    return MaxSatResult(no, no.copy(), np.full(n, ms), 0, np.zeros(n), ~matched, matched)
 
 
 def _describe(sampler: Any, *, backend: bool = True) -> str:

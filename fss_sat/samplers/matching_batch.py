@@ -19,8 +19,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from fss_sat.samplers.base import distinct_weights
 from fss_sat.samplers.matching import NEG, MatchingRoute
 
+#: a frame whose root breaks a check with more children than this is left to the next route
+EXPAND_MAX_CHILDREN = 64
 #: acyclic relations over at most this many nodes are tested for all frames at once (an
 #: `N x m x m` closure); larger ones frame by frame
 MAX_BATCH_NODES = 64
@@ -92,9 +95,98 @@ class RootBatch:
             to_cell[np.arange(len(members)), tails * m + heads] = 1.0
             self.relations.append((members, to_cell, m))
 
-    def solve(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        # where each feature's cell is, for the children's forced features
+        self.cell_ij = np.full((F, 2), -1, dtype=np.int64)
+        for f in range(F):
+            p = route.place[f]
+            if p[0] == "pair":
+                self.cell_ij[f] = (p[1], p[2])
+            elif p[0] == "L":
+                self.cell_ij[f] = (p[1], nR + p[1])
+            elif p[0] == "R":
+                self.cell_ij[f] = (nL + p[1], p[1])
+
+    # ------------------------------------------------------------------ relaxations
+    def _weights(self, W: np.ndarray) -> np.ndarray:
+        """`[w, -inf, 0]` per frame, the fixed-false features at -inf (`_relaxation_simple`'s `wv`)."""
+        N, F = W.shape
+        wv = np.empty((N, F + 2))
+        wv[:, :F] = W
+        wv[:, F] = NEG
+        wv[:, F + 1] = 0.0
+        if self.false0.size:
+            wv[:, self.false0] = NEG
+        return wv
+
+    def _relax(self, wv: np.ndarray, forced: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(bits `N x F`, feasible `N`) of the assignment relaxation of every row of `wv`, the
+        fixed features forced, and with `forced = (rows, features)` those features forced true
+        (their row and column to -inf, their cell kept, after the at-most-one floor)."""
+        N = wv.shape[0]
+        F, n = self.route.F, self.n
+        flat = np.take(wv, self.src, axis=1)
+        if self.amo.size:
+            flat[:, self.amo] = np.maximum(flat[:, self.amo], 0.0)
+        C = flat.reshape(N, n, n)
+        if forced is not None and forced[0].size:
+            rows, feats = forced
+            ij = self.cell_ij[feats]
+            cell = ij[:, 0] >= 0  # a free feature has no cell
+            rows, feats, ij = rows[cell], feats[cell], ij[cell]
+            keep = wv[rows, feats]
+            C[rows, ij[:, 0], :] = NEG
+            C[rows, :, ij[:, 1]] = NEG
+            C[rows, ij[:, 0], ij[:, 1]] = keep
+        cells = np.zeros((N, n), dtype=np.int64)
+        feasible = np.ones(N, dtype=bool)
+        for r in range(N):
+            try:
+                rr, cc = linear_sum_assignment(C[r], maximize=True)
+            except ValueError:  # no assignment with the forced features
+                feasible[r] = False
+                continue
+            cells[r] = rr * n + cc
+        feasible &= np.isfinite(np.take_along_axis(flat, cells, axis=1)).all(axis=1)
+        bits = np.zeros((N, F + 2), dtype=bool)
+        np.put_along_axis(bits, self.src[cells], True, axis=1)
+        route = self.route
+        if self.f_amo.size:  # an at-most-one group's half-edge at weight <= 0 is "none"
+            bits[:, self.f_amo] &= wv[:, self.f_amo] > 0
+        if route._free.size:
+            bits[:, route._free] = wv[:, route._free] > 0
+        if self.true0.size:
+            bits[:, self.true0] = True
+        if forced is not None and forced[0].size:
+            bits[forced[0], forced[1]] = True
+        return bits[:, :F], feasible
+
+    def _bad_groups(self, bits: np.ndarray) -> np.ndarray:
+        """`N x G`: the groups left out of the relaxation that each row breaks."""
+        route = self.route
+        if not len(route._groups):
+            return np.zeros((bits.shape[0], 0), dtype=bool)
+        ext = np.concatenate([bits, np.zeros((bits.shape[0], 1), dtype=bool)], axis=1)
+        count = ext[:, route._G].sum(axis=2)
+        return (count >= 2) | (route._eo & (count == 0))
+
+    def valid(self, bits: np.ndarray) -> np.ndarray:
+        """Per row, whether the state meets every check outside the relaxation."""
+        ok = ~self._bad_groups(bits).any(axis=1)
+        for members in self.nands:
+            ok &= ~bits[:, members].all(axis=1)
+        for members, to_cell, m in self.relations:
+            ok &= ~_has_cycle(bits[:, members].astype(np.float32) @ to_cell, m)
+        if self.per_frame:  # a relation too large for the batched test
+            for r in np.flatnonzero(ok):
+                if self.route._violation(bits[r]) is not None:
+                    ok[r] = False
+        return ok
+
+    # ------------------------------------------------------------------ solving
+    def solve(self, W: np.ndarray, expand: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """(states `N x F`, solved `N`): a solved frame's state is optimal; the others' rows are
-        left false. `W`: per-frame weights, log-odds or MaxSAT's integer weights."""
+        left false. `W`: per-frame weights, log-odds or MaxSAT's integer weights. With
+        `expand`, a frame whose root breaks a check gets one more level (`_expand`)."""
         W = np.asarray(W, dtype=np.float64)
         N, F = W.shape
         out = np.zeros((N, F), dtype=bool)
@@ -108,49 +200,85 @@ class RootBatch:
                 if node is not None and route._violation(node[1]) is None:
                     out[r], solved[r] = node[1], True
             return out, solved
-        n = self.n
-        wv = np.empty((N, F + 2))
-        wv[:, :F] = W
-        wv[:, F] = NEG
-        wv[:, F + 1] = 0.0
-        if self.false0.size:
-            wv[:, self.false0] = NEG
-        flat = np.take(wv, self.src, axis=1)
-        if self.amo.size:
-            flat[:, self.amo] = np.maximum(flat[:, self.amo], 0.0)
-        C = flat.reshape(N, n, n)
-        cells = np.zeros((N, n), dtype=np.int64)
-        feasible = np.ones(N, dtype=bool)
-        for r in range(N):
-            try:
-                rows, cols = linear_sum_assignment(C[r], maximize=True)
-            except ValueError:  # no assignment with the forced features
-                feasible[r] = False
-                continue
-            cells[r] = rows * n + cols
-        finite = np.isfinite(np.take_along_axis(flat, cells, axis=1)).all(axis=1)
-        feasible &= finite
-        bits = np.zeros((N, F + 2), dtype=bool)
-        np.put_along_axis(bits, self.src[cells], True, axis=1)
-        if self.f_amo.size:  # an at-most-one group's half-edge at weight <= 0 is "none"
-            bits[:, self.f_amo] &= wv[:, self.f_amo] > 0
-        if route._free.size:
-            bits[:, route._free] = wv[:, route._free] > 0
-        if self.true0.size:
-            bits[:, self.true0] = True
-        bits[:, F:] = False
-        ok = feasible.copy()
-        if len(route._groups):  # the groups the relaxation left out, for every frame at once
-            count = bits[:, route._G].sum(axis=2)
-            ok &= ~((count >= 2) | (route._eo & (count == 0))).any(axis=1)
-        for members in self.nands:
-            ok &= ~bits[:, members].all(axis=1)
-        for members, to_cell, m in self.relations:
-            ok &= ~_has_cycle(bits[:, members].astype(np.float32) @ to_cell, m)
-        if self.per_frame:  # a relation too large for the batched test
-            for r in np.flatnonzero(ok):
-                if route._violation(bits[r, :F]) is not None:
-                    ok[r] = False
-        out[ok] = bits[ok, :F]
+        wv = self._weights(W)
+        if N == 1:  # one frame: the per-frame relaxation is cheaper than the batched one, and the same
+            node = route._relaxation(W[0], self._true_set, self._false_set)
+            feasible = np.array([node is not None])
+            bits = np.zeros((1, F), dtype=bool) if node is None else node[1][None, :]
+            ok = feasible & (route._violation(bits[0]) is None)
+        else:
+            bits, feasible = self._relax(wv)
+            ok = feasible & self.valid(bits)
+        out[ok] = bits[ok]
         solved[:] = ok
+        # a frame of repeated weights (ties likely) goes on to the branch and bound, as it would
+        # alone: the level below may break a tie between optimal states differently
+        todo = np.flatnonzero(feasible & ~ok & distinct_weights(W))
+        if expand and todo.size:
+            states, done = self._expand(W[todo], wv[todo], bits[todo])
+            out[todo[done]] = states[done]
+            solved[todo[done]] = True
+        return out, solved
+
+    def _expand(self, W: np.ndarray, wv: np.ndarray, roots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """One level below each frame's root: its children, solved together.
+
+        A broken group is split by its members, every valid state in exactly one child: an
+        exactly-one group into "m true, the other members false" for each member m (an
+        at-most-one group also into "no member true"), so no child can break it again; a cycle
+        or a nand into `MatchingRoute._violation`'s children. The frame is solved when its
+        best child (largest bound, the first on ties) is a valid state: its score then meets
+        every child's bound, so every valid state's score.
+        """
+        route = self.route
+        N, F = W.shape
+        bad = self._bad_groups(roots)
+        kids_frame: list[int] = []
+        kids_true: list[tuple[int, ...]] = []
+        kids_false: list[tuple[int, ...]] = []
+        fixed_t, fixed_f = self._true_set, self._false_set
+        for r in range(N):
+            if bad.shape[1] and bad[r].any():
+                g = route._groups[int(np.argmax(bad[r]))]
+                members = g.members
+                split = [((m,), tuple(x for x in members if x != m)) for m in members]
+                if g.kind == "amo":
+                    split.append(((), members))
+            else:
+                children = route._violation(roots[r])
+                if children is None:  # pragma: no cover - the root broke a check
+                    continue
+                split = [(tuple(sorted(t)), tuple(sorted(f))) for t, f in children]
+            if len(split) > EXPAND_MAX_CHILDREN:
+                continue
+            for t, f in split:
+                if fixed_f.intersection(t) or fixed_t.intersection(f) or set(t) & set(f):
+                    continue  # holds no valid state
+                kids_frame.append(r)
+                kids_true.append(t)
+                kids_false.append(f)
+        out = np.zeros((N, F), dtype=bool)
+        solved = np.zeros(N, dtype=bool)
+        if not kids_frame:
+            return out, solved
+        frame = np.array(kids_frame, dtype=np.int64)
+        K = frame.size
+        wk = wv[frame].copy()
+        fr = np.repeat(np.arange(K), [len(f) for f in kids_false])
+        if fr.size:
+            wk[fr, np.fromiter((x for f in kids_false for x in f), dtype=np.int64, count=fr.size)] = NEG
+        tr = np.repeat(np.arange(K), [len(t) for t in kids_true])
+        tf = np.fromiter((x for t in kids_true for x in t), dtype=np.int64, count=tr.size)
+        bits, feasible = self._relax(wk, (tr, tf))
+        bound = np.where(feasible, (W[frame] * bits).sum(axis=1), -np.inf)
+        # each frame's best child: the largest bound, the first of equal ones
+        starts = np.flatnonzero(np.r_[True, frame[1:] != frame[:-1]])
+        best_bound = np.maximum.reduceat(bound, starts)
+        is_best = feasible & (bound == np.repeat(best_bound, np.diff(np.r_[starts, K])))
+        pick = np.minimum.reduceat(np.where(is_best, np.arange(K), K), starts)  # the first best child
+        has = pick < K
+        pick, rows = pick[has], frame[starts][has]
+        ok = self.valid(bits[pick])
+        out[rows[ok]] = bits[pick[ok]]
+        solved[rows[ok]] = True
         return out, solved

@@ -52,6 +52,7 @@ from fss_sat.samplers.base import MaxSatResult, Sampler, at_threshold, distinct_
 from fss_sat.samplers.tiers import (
     AUTO_BANS_PER_FRAME,
     MATCHING_BATCH_MIN_NODES,
+    MATCHING_EXPAND_MIN_NODES,
     MATCHING_MAX_NODES,
     MATCHING_ONE_FRAME_MIN_NODES,
     MATCHING_ONE_FRAME_NODES,
@@ -205,8 +206,10 @@ class MaxSatSampler(Sampler):
     task is too large to enumerate), `max_states` (enumeration cap for exact marginals) and
     `fast_path` (skip the solver when the thresholded state is already valid) and
     `portfolio` (per frame: the fast path, then a compiled circuit when the task is small enough
-    for one, `PORTFOLIO_MAX_FEATURES` and `PORTFOLIO_MAX_NODES`, then the solver; every tier is
-    exact, `result_.by_circuit` says which frames the circuit answered).
+    for one, `PORTFOLIO_MAX_FEATURES` and `PORTFOLIO_MAX_NODES`, then the matching tier, then the
+    solver; every tier is exact, `result_.by_circuit` and `result_.by_matching` say which frames
+    the circuit and the matching tier answered; `"no-circuit"`: every tier but the circuit,
+    for a task whose circuit is known not to fit).
 
     Parameters are stored unchanged and checked at `fit`; `backend`, `rules`, `cycles`,
     `cycle_encoding` and `portfolio` take effect at the next `fit`, the others per call.
@@ -227,7 +230,7 @@ class MaxSatSampler(Sampler):
         max_states: int = 200_000,
         random_state: Any = 0,
         fast_path: bool = True,
-        portfolio: bool = True,
+        portfolio: bool | str = True,
     ) -> None:
         super().__init__(task, threshold=threshold)
         self.backend = backend
@@ -267,7 +270,7 @@ class MaxSatSampler(Sampler):
             def cpsat() -> MaxSatSampler:
                 return MaxSatSampler(
                     self.task, backend="cpsat", rules=self.rules, threshold=self.threshold,
-                    timeout=self.timeout, max_states=self.max_states, portfolio=False,  # the circuit failed
+                    timeout=self.timeout, max_states=self.max_states, portfolio="no-circuit",  # the circuit failed
                 )
 
             delegate = CompiledSampler(
@@ -282,7 +285,7 @@ class MaxSatSampler(Sampler):
         self._acyclic = acyclic
         self._solver_encoding = base
         self._delegate = delegate
-        self._circuit = portfolio_circuit(encoding) if self.portfolio and delegate is None else None
+        self._circuit = portfolio_circuit(encoding) if self.portfolio is True and delegate is None else None
         self._matching = None
         if self.portfolio and delegate is None:  # with a circuit too: it answers single frames of a large one
             from fss_sat.samplers.matching import MatchingRoute
@@ -324,34 +327,36 @@ class MaxSatSampler(Sampler):
                 return tuple(f"{pred}({cyc[i]},{cyc[i + 1]})" for i in range(len(cyc) - 1))
         return None
 
-    def _solve_frame(self, s: _Solvers, weights: np.ndarray) -> tuple[np.ndarray, bool, bool, int]:
-        """(state, timed_out, fast_path, gap) for one frame of integer weights with this
-        thread's solvers `s`; `gap` is the proven gap of the state in weight units."""
-        state, timed_out, fast, bound = self._solve_frame_inner(s, weights)
+    def _solve_frame(self, s: _Solvers, weights: np.ndarray) -> tuple[np.ndarray, bool, bool, int, bool]:
+        """(state, timed_out, fast_path, gap, matched) for one frame of integer weights with this
+        thread's solvers `s`; `gap` is the proven gap of the state in weight units, `matched`
+        whether the matching tier answered."""
+        state, timed_out, fast, bound, matched = self._solve_frame_inner(s, weights)
         gap = 0
         if timed_out:
             cost = int(np.abs(weights)[state != (weights > 0)].sum())
             gap = max(0, cost - bound)
-        return state, timed_out, fast, gap
+        return state, timed_out, fast, gap, matched
 
-    def _solve_frame_inner(self, s: _Solvers, weights: np.ndarray) -> tuple[np.ndarray, bool, bool, int]:
-        """(state, timed_out, fast_path, bound): `bound` is a proven lower bound on the violated
-        weight (0 always is one)."""
+    def _solve_frame_inner(self, s: _Solvers, weights: np.ndarray) -> tuple[np.ndarray, bool, bool, int, bool]:
+        """(state, timed_out, fast_path, bound, matched): `bound` is a proven lower bound on the
+        violated weight (0 always is one)."""
         bound = 0
         greedy = weights > 0
         if self._matching is not None and self._circuit is None and self._matching_pays():  # branch and bound, when it proves its answer
             bits = self._matching.solve(weights, max_nodes=MATCHING_MAX_NODES)
             self._matching_tally[0] += 1
             if bits is not None:  # optimal; it is the thresholded state exactly when that one is valid
-                return bits, False, self.fast_path and bool(np.array_equal(bits, greedy)), bound
+                fast = self.fast_path and bool(np.array_equal(bits, greedy))
+                return bits, False, fast, bound, not fast
             self._matching_tally[1] += 1
         lits = [int(i + 1) if g else -int(i + 1) for i, g in enumerate(greedy)]
         if self.fast_path and s.feas.feasible(lits) and self._cycle_in(greedy) is None:
-            return greedy, False, True, bound
+            return greedy, False, True, bound, False
         if self._circuit is not None:
-            return self._circuit.map(weights[None, :] / self.scale)[0], False, False, bound
+            return self._circuit.map(weights[None, :] / self.scale)[0], False, False, bound, False
         if not weights.any():  # every valid state is optimal
-            return self._repair(s, lits), False, False, bound
+            return self._repair(s, lits), False, False, bound, False
         deadline = None if self.timeout is None else time.perf_counter() + self.timeout
         backend, bans = s.backend, 0
         if s.make_strong is not None and int(greedy.sum()) < self._sparse:  # lazy bans would stall
@@ -366,16 +371,16 @@ class MaxSatSampler(Sampler):
             timed_out = res.timed_out
             bits = None if res.model is None else res.model[: self.task.n_features]
             if bits is None:  # no solution before the timeout: any valid state near the threshold
-                return self._repair(s, lits), True, False, bound
+                return self._repair(s, lits), True, False, bound, False
             cyc = self._cycle_in(bits)
             if cyc is None:
-                return bits, timed_out, False, bound
+                return bits, timed_out, False, bound, False
             self._pool.add_ban(s, cyc)
             bans += 1
             if s.make_strong is not None and bans > AUTO_BANS_PER_FRAME:  # lazy bans stall: the closure
                 backend = s.strong_backend()
             if timed_out or (deadline is not None and time.perf_counter() > deadline):
-                return self._repair(s, lits), True, False, bound
+                return self._repair(s, lits), True, False, bound, False
 
     def _matching_pays(self) -> bool:
         """Whether the matching tier still answers most frames: after `MATCHING_TRIAL` frames it
@@ -419,6 +424,7 @@ class MaxSatSampler(Sampler):
         ms = np.zeros(N)
         gap = np.zeros(N)
         by_circuit = np.zeros(N, dtype=bool)
+        by_matching = np.zeros(N, dtype=bool)
         one = N == 1 and self._circuit is not None and self._matching is not None
         # a few relaxations beat a big circuit's pass; a frame of repeated weights (where optima
         # may tie) stays with the circuit, so that a frame alone gets the state it gets in a batch
@@ -428,8 +434,9 @@ class MaxSatSampler(Sampler):
             if bits is not None:
                 out[0] = bits
                 fast[0] = self.fast_path and bool(np.array_equal(bits, W[0] > 0))
+                by_matching[0] = not fast[0]
                 ms[0] = (time.perf_counter() - t0) * 1e3
-                return out, MaxSatResult(timed, fast, ms, len(self._pool.bans), gap, by_circuit)
+                return out, MaxSatResult(timed, fast, ms, len(self._pool.bans), gap, by_circuit, by_matching)
         if self._circuit is not None:  # one batched circuit pass, no solver call per frame
             # The circuit's MAP is the thresholded state whenever that state is valid (it is then
             # optimal, and any other optimum differs only by zero-weight features set true,
@@ -440,7 +447,7 @@ class MaxSatSampler(Sampler):
                 # a big circuit's pass costs more than the batched root relaxation: the frames
                 # whose root is a valid state (optimal, with its proof) skip the circuit
                 rest = ~distinct_weights(W)
-                roots, solved = self._roots.solve(W[~rest])
+                roots, solved = self._roots.solve(W[~rest], expand=self._circuit.n_nodes > MATCHING_EXPAND_MIN_NODES)
                 out[~rest] = roots
                 rest[np.flatnonzero(~rest)[~solved]] = True
             if rest.any():
@@ -448,8 +455,9 @@ class MaxSatSampler(Sampler):
             if self.fast_path:
                 fast = (out == (W > 0)).all(axis=1)
             by_circuit = rest & ~fast
+            by_matching = ~rest & ~fast
             ms[:] = (time.perf_counter() - t0) * 1e3 / max(1, N)
-            return out, MaxSatResult(timed, fast, ms, len(self._pool.bans), gap, by_circuit)
+            return out, MaxSatResult(timed, fast, ms, len(self._pool.bans), gap, by_circuit, by_matching)
         pool = self._pool
         s = pool.solvers()
         t0 = time.perf_counter()
@@ -460,7 +468,7 @@ class MaxSatSampler(Sampler):
                 hits[r] = hit
         todo = np.array([r for r in range(N) if r not in hits], dtype=np.int64)
         by_root = np.zeros(N, dtype=bool)
-        if todo.size > 1 and self._roots is not None and self._matching_pays():
+        if todo.size and self._roots is not None and self._matching_pays():
             roots, solved = self._roots.solve(W[todo])  # optimal where solved, with its proof
             by_root[todo[solved]] = True
             out[todo[solved]] = roots[solved]
@@ -473,16 +481,17 @@ class MaxSatSampler(Sampler):
                 out[r], timed[r], gap[r] = hits[r]
             elif by_root[r]:
                 fast[r] = self.fast_path and bool(np.array_equal(out[r], W[r] > 0))
+                by_matching[r] = not fast[r]
                 if not fast[r]:
                     pool.remember(key, (out[r].copy(), False, 0.0))
             else:
                 pool.sync(s)  # bans other threads found meanwhile
-                out[r], timed[r], fast[r], g = self._solve_frame(s, W[r])
+                out[r], timed[r], fast[r], g, by_matching[r] = self._solve_frame(s, W[r])
                 gap[r] = g / self.scale if timed[r] else 0.0
                 if not fast[r]:
                     pool.remember(key, (out[r].copy(), timed[r], gap[r]))
             ms[r] = (time.perf_counter() - t0) * 1e3 + root_ms
-        return out, MaxSatResult(timed, fast, ms, len(pool.bans), gap, by_circuit)
+        return out, MaxSatResult(timed, fast, ms, len(pool.bans), gap, by_circuit, by_matching)
 
     # ---------------------------------------------------------------- marginals
     def _exact_sampler(self):
