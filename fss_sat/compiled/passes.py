@@ -69,8 +69,9 @@ class CompiledCircuit:
     a state's score is `x . w`. Frames go in chunks sized so that one level's values take about
     `level_bytes` (cache-sized: measured best on this machine) and all stored values at most
     `max_bytes`; `chunk` fixes the chunk size instead. Chunks run on `threads` threads (numpy
-    releases the GIL; default: the CPU count, at most `MAX_THREADS`); each writes only its own
-    rows, so results do not depend on the thread count.
+    releases the GIL; default: the CPU count, at most `MAX_THREADS`), kept between calls with
+    their value buffers (`_executor`); each writes only its own rows, so results do not depend
+    on the thread count or the split.
 
     MAP runs in int32 (weights rounded to `round(w * s)`, `s` as large as int32 allows and at
     least `MAP_MIN_SCALE` per nat, else float64): half the memory traffic, and the state is

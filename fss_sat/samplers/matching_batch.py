@@ -52,6 +52,7 @@ class RootBatch:
         self.false0 = np.array(sorted(f for f, v in route.fixed.items() if not v), dtype=np.int64)
         self.true0 = np.array(sorted(true0), dtype=np.int64)
         self.simple = route._simple
+        self._splits: list | None = None  # `_group_splits`, built on first use
         if not self.simple:
             return
         # the forced-true features rewrite cells exactly as `_relaxation_simple` does, in its
@@ -137,15 +138,15 @@ class RootBatch:
             C[rows, ij[:, 0], :] = NEG
             C[rows, :, ij[:, 1]] = NEG
             C[rows, ij[:, 0], ij[:, 1]] = keep
-        cells = np.zeros((N, n), dtype=np.int64)
+        cols = np.zeros((N, n), dtype=np.int64)
         feasible = np.ones(N, dtype=bool)
-        for r in range(N):
+        lsa = linear_sum_assignment
+        for r, cost in enumerate(C):
             try:
-                rr, cc = linear_sum_assignment(C[r], maximize=True)
+                cols[r] = lsa(cost, maximize=True)[1]  # square: the rows come back as arange(n)
             except ValueError:  # no assignment with the forced features
                 feasible[r] = False
-                continue
-            cells[r] = rr * n + cc
+        cells = cols + np.arange(n) * n
         feasible &= np.isfinite(np.take_along_axis(flat, cells, axis=1)).all(axis=1)
         bits = np.zeros((N, F + 2), dtype=bool)
         np.put_along_axis(bits, self.src[cells], True, axis=1)
@@ -220,6 +221,27 @@ class RootBatch:
             solved[todo[done]] = True
         return out, solved
 
+    def _group_splits(self) -> list[tuple[int, np.ndarray, np.ndarray] | None]:
+        """Per left-out group: (children, (child, feature) pairs forced true, pairs forced
+        false) of its split by members, the children that hold no valid state (against the
+        fixed features) left out; None past `EXPAND_MAX_CHILDREN` children. Built once."""
+        if self._splits is None:
+            out: list[tuple[int, np.ndarray, np.ndarray] | None] = []
+            for g in self.route._groups:
+                members = g.members
+                split = [((m,), tuple(x for x in members if x != m)) for m in members]
+                if g.kind == "amo":
+                    split.append(((), members))
+                split = [(t, f) for t, f in split if not (self._false_set.intersection(t) or self._true_set.intersection(f))]
+                if not split or len(split) > EXPAND_MAX_CHILDREN:
+                    out.append(None)
+                    continue
+                t_pairs = np.array([(j, x) for j, (t, _) in enumerate(split) for x in t], dtype=np.int64).reshape(-1, 2)
+                f_pairs = np.array([(j, x) for j, (_, f) in enumerate(split) for x in f], dtype=np.int64).reshape(-1, 2)
+                out.append((len(split), t_pairs, f_pairs))
+            self._splits = out
+        return self._splits
+
     def _expand(self, W: np.ndarray, wv: np.ndarray, roots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """One level below each frame's root: its children, solved together.
 
@@ -233,43 +255,43 @@ class RootBatch:
         route = self.route
         N, F = W.shape
         bad = self._bad_groups(roots)
-        kids_frame: list[int] = []
-        kids_true: list[tuple[int, ...]] = []
-        kids_false: list[tuple[int, ...]] = []
+        splits = self._group_splits()
+        frames: list[np.ndarray] = []  # per frame: its children's frame index
+        trues: list[np.ndarray] = []  # (child, feature) forced true
+        falses: list[np.ndarray] = []  # (child, feature) forced false
+        base = 0
         fixed_t, fixed_f = self._true_set, self._false_set
         for r in range(N):
             if bad.shape[1] and bad[r].any():
-                g = route._groups[int(np.argmax(bad[r]))]
-                members = g.members
-                split = [((m,), tuple(x for x in members if x != m)) for m in members]
-                if g.kind == "amo":
-                    split.append(((), members))
+                split = splits[int(np.argmax(bad[r]))]
+                if split is None:
+                    continue
+                k, t_pairs, f_pairs = split
             else:
                 children = route._violation(roots[r])
                 if children is None:  # pragma: no cover - the root broke a check
                     continue
-                split = [(tuple(sorted(t)), tuple(sorted(f))) for t, f in children]
-            if len(split) > EXPAND_MAX_CHILDREN:
-                continue
-            for t, f in split:
-                if fixed_f.intersection(t) or fixed_t.intersection(f) or set(t) & set(f):
-                    continue  # holds no valid state
-                kids_frame.append(r)
-                kids_true.append(t)
-                kids_false.append(f)
+                kept = [(t, f) for t, f in children if not (fixed_f & t or fixed_t & f or t & f)]
+                if not kept or len(kept) > EXPAND_MAX_CHILDREN:
+                    continue
+                k = len(kept)
+                t_pairs = np.array([(j, x) for j, (t, _) in enumerate(kept) for x in sorted(t)], dtype=np.int64).reshape(-1, 2)
+                f_pairs = np.array([(j, x) for j, (_, f) in enumerate(kept) for x in sorted(f)], dtype=np.int64).reshape(-1, 2)
+            frames.append(np.full(k, r, dtype=np.int64))
+            trues.append(t_pairs + [base, 0])
+            falses.append(f_pairs + [base, 0])
+            base += k
         out = np.zeros((N, F), dtype=bool)
         solved = np.zeros(N, dtype=bool)
-        if not kids_frame:
+        if not frames:
             return out, solved
-        frame = np.array(kids_frame, dtype=np.int64)
+        frame = np.concatenate(frames)
         K = frame.size
-        wk = wv[frame].copy()
-        fr = np.repeat(np.arange(K), [len(f) for f in kids_false])
-        if fr.size:
-            wk[fr, np.fromiter((x for f in kids_false for x in f), dtype=np.int64, count=fr.size)] = NEG
-        tr = np.repeat(np.arange(K), [len(t) for t in kids_true])
-        tf = np.fromiter((x for t in kids_true for x in t), dtype=np.int64, count=tr.size)
-        bits, feasible = self._relax(wk, (tr, tf))
+        wk = wv[frame]
+        fp = np.concatenate(falses)
+        wk[fp[:, 0], fp[:, 1]] = NEG
+        tp = np.concatenate(trues)
+        bits, feasible = self._relax(wk, (tp[:, 0], tp[:, 1]))
         bound = np.where(feasible, (W[frame] * bits).sum(axis=1), -np.inf)
         # each frame's best child: the largest bound, the first of equal ones
         starts = np.flatnonzero(np.r_[True, frame[1:] != frame[:-1]])
