@@ -102,10 +102,10 @@ def test_batched_route_agrees_with_the_solver_where_nothing_enumerates(blocks):
 
 @pytest.mark.oracle
 def test_compiled_sampler_through_the_matching_relaxation_is_exact(monkeypatch):
-    """With the thresholds at 0, a small task's CompiledSampler takes the batched root and the
-    level below before its circuit: against enumeration, alone and in a batch."""
+    """With the threshold at 0, a small task's CompiledSampler takes the matching route (the
+    batched root, the level below, the per-frame search) before its circuit: against
+    enumeration, alone and in a batch."""
     monkeypatch.setattr(compiled_module, "MATCHING_BATCH_MIN_NODES", 0)
-    monkeypatch.setattr(compiled_module, "MATCHING_EXPAND_MIN_NODES", 0)
     t = task("blocksworld", "p04")
     c = CompiledSampler(t).fit()
     assert c._roots is not None

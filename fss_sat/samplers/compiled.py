@@ -28,7 +28,7 @@ from fss_sat.compiled import Circuit, CompileConfig, CompiledCircuit, compile_ci
 from fss_sat.errors import InputError, SolverError
 from fss_sat.samplers import fallback as _fallback
 from fss_sat.samplers.base import MaxSatResult, Sampler, at_threshold, distinct_weights, log_odds
-from fss_sat.samplers.tiers import MATCHING_BATCH_MIN_NODES, MATCHING_EXPAND_MIN_NODES
+from fss_sat.samplers.tiers import MATCHING_BATCH_MIN_NODES, MATCHING_MAX_NODES
 
 
 class CompiledSampler(Sampler):
@@ -159,9 +159,10 @@ class CompiledSampler(Sampler):
 
     def _map(self, W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(states, matched): the exact MAP of log-odds `W`. On a circuit past
-        `MATCHING_BATCH_MIN_NODES` nodes, frames of distinct weights whose batched matching
-        relaxation proves a valid state optimal take it (`matched`), the rest take the circuit's
-        pass. Whether a frame is matched depends on the frame alone, not on its batch."""
+        `MATCHING_BATCH_MIN_NODES` nodes, a frame of distinct weights takes the matching route
+        (`matched`): the batched root and the level below, then the per-frame branch and bound;
+        what that does not prove, and every frame of repeated weights, takes the circuit's
+        pass. The route a frame takes depends on the frame alone, not on its batch."""
         roots = self._roots
         matched = np.zeros(W.shape[0], dtype=bool)
         if roots is None or W.shape[0] == 0:
@@ -169,9 +170,13 @@ class CompiledSampler(Sampler):
         out = np.zeros(W.shape, dtype=bool)
         tried = np.flatnonzero(distinct_weights(W))
         if tried.size:
-            states, solved = roots.solve(W[tried], expand=self.compiled_.n_nodes > MATCHING_EXPAND_MIN_NODES)
+            states, solved = roots.solve(W[tried])
             out[tried[solved]] = states[solved]
             matched[tried[solved]] = True
+            for r in tried[~solved]:  # the few left: the per-frame branch and bound, then the circuit
+                bits = roots.route.solve(W[r], max_nodes=MATCHING_MAX_NODES)
+                if bits is not None:
+                    out[r], matched[r] = bits, True
         if not matched.all():
             out[~matched] = self.compiled_.map(W[~matched])
         return out, matched

@@ -34,6 +34,10 @@ from scipy.optimize import linear_sum_assignment  # this module loads with a fit
 from fss_sat.constraints.base import Constraint, edge_of
 
 NEG = -np.inf
+#: extra assignments per node while a hand's two halves name different members, and the share
+#: of a member's weight its disagreeing half gives up each time (`_hand_step`)
+HAND_ROUNDS = 2
+HAND_STEP = 0.5
 SUPPORTED = ("fixed_false", "fixed_true", "mutex", "at_most_one", "exactly_one", "nand", "acyclic")
 
 
@@ -190,9 +194,95 @@ class MatchingRoute:
                     src[r, c] = feats[0] if feats else (self.F if exact else self.F + 1)
                     if feats and not exact:
                         amo.append(r * n + c)
+            self._hands = self._hand_groups()
+            if self._hands:
+                src, amo = self._with_hands(src, amo)
+            self._n = src.shape[0]
             self._src = src.ravel()
             self._amo_cells = np.array(amo, dtype=np.int64)
+            self._force = self._force_cells()
+            outside = np.ones(self.F, dtype=bool)  # features with no cell: free, decoded alone
+            outside[self._src[self._src < self.F]] = False
+            outside[(self._src[self._src >= self.F + 2] - self.F - 2) % self.F] = False
+            self._outside = outside
         self._ready = True
+
+    def _hand_groups(self) -> list[tuple[list[tuple[int, int, int]], int | None, bool]]:
+        """Left-out groups the assignment can hold with one more row and column (a *hand*):
+        every member a pair feature (its rows distinct, its columns distinct) but at most one
+        free feature, no member in another hand, none fixed true. Blocksworld's hand:
+        `holding(x)` is the pair (what x stands on, what stands on x), `handempty` the free one.
+        Each as (pair members (feature, row, column), the free member or None, exact)."""
+        hands = []
+        used: set[int] = set()
+        fixed_true = {f for f, v in self.fixed.items() if v}
+        for c in self._groups:
+            pairs, free = [], []
+            for f in c.members:
+                p = self.place[f]
+                if p[0] == "pair":
+                    pairs.append((f, p[1], p[2]))
+                elif p[0] == "free":
+                    free.append(f)
+                else:
+                    break
+            else:
+                members = set(c.members)
+                if (len(free) <= 1 and pairs and members.isdisjoint(used) and members.isdisjoint(fixed_true)
+                        and len({i for _, i, _ in pairs}) == len(pairs) == len({j for _, _, j in pairs})):
+                    hands.append((pairs, free[0] if free else None, c.kind == "eo"))
+                    used |= members
+        return hands
+
+    def _with_hands(self, src: np.ndarray, amo: list[int]) -> tuple[np.ndarray, list[int]]:
+        """The cost sources with a row and a column per hand: a pair member m at (i, j) leaves
+        its cell for (i, hand column) and (hand row, j), each at half its weight (source
+        `F + 2 + m`); the hand row meets the hand column at the free member's weight (or at 0
+        for an at-most-one hand, -inf for an exactly-one hand without one). Every valid state
+        is an assignment of the same score, so the bound holds; an assignment whose two halves
+        name different members sets both, which breaks the hand's group (a check)."""
+        n, F, H = src.shape[0], self.F, len(self._hands)
+        out = np.full((n + H, n + H), F, dtype=np.int64)
+        out[:n, :n] = src
+        amo_cells = [(c // n) * (n + H) + c % n for c in amo]
+        free_hand = set()
+        for h, (pairs, free, exact) in enumerate(self._hands):
+            r = c = n + h
+            for f, i, j in pairs:
+                out[i, j] = F
+                out[i, c] = F + 2 + f  # the half on the row's side
+                out[r, j] = 2 * F + 2 + f  # the half on the column's side
+            if free is not None:
+                out[r, c] = free
+                free_hand.add(free)
+                if not exact:
+                    amo_cells.append(r * (n + H) + c)
+            else:
+                out[r, c] = F if exact else F + 1
+        self._free = np.array([f for f in self.free if f not in free_hand], dtype=np.int64)
+        return out, amo_cells
+
+    def _force_cells(self) -> dict[int, list[tuple[int, int, int]]]:
+        """Per feature, the cells that force it true, each with the source of its kept value."""
+        nL, nR, F = self.nL, self.nR, self.F
+        force: dict[int, list[tuple[int, int, int]]] = {}
+        for f in range(F):
+            p = self.place[f]
+            if p[0] == "pair":
+                force[f] = [(p[1], p[2], f)]
+            elif p[0] == "L":
+                force[f] = [(p[1], nR + p[1], f)]
+            elif p[0] == "R":
+                force[f] = [(nL + p[1], p[1], f)]
+            else:
+                force[f] = []
+        n = nL + nR
+        for h, (pairs, free, _) in enumerate(self._hands):
+            for f, i, j in pairs:
+                force[f] = [(i, n + h, F + 2 + f), (n + h, j, 2 * F + 2 + f)]
+            if free is not None:
+                force[free] = [(n + h, n + h, free)]
+        return force
 
     def _relaxation(self, w: np.ndarray, true: frozenset[int], false: frozenset[int]):
         """(bound, bits) of the assignment relaxation with these features forced, or None."""
@@ -268,41 +358,49 @@ class MatchingRoute:
 
     def _relaxation_simple(self, w: np.ndarray, true: frozenset[int], false: frozenset[int]):
         """`_relaxation` when every cell holds one feature: one gather builds the costs and one
-        decodes the assignment."""
-        nL, nR, F = self.nL, self.nR, self.F
-        n = nL + nR
-        wv = np.empty(F + 2)
+        decodes the assignment. The bound is the assignment's value plus the free features'.
+
+        With hands, a member's two halves start at half its weight each; while a hand's halves
+        name different members (up to `HAND_ROUNDS` more times) the row-side half of the one
+        and the column-side half of the other give up weight to their partners (`_hand_step`)
+        and the assignment is solved again. Every split is a bound, so any round's is."""
+        F = self.F
+        n = self._n
+        hands = bool(self._hands)
+        wv = np.empty(3 * F + 2 if hands else F + 2)
         wv[:F] = w
         wv[F], wv[F + 1] = NEG, 0.0
         if false:
             wv[list(false)] = NEG
-        flat = wv[self._src]
-        if self._amo_cells.size:
-            flat[self._amo_cells] = np.maximum(flat[self._amo_cells], 0.0)
-        C = flat.reshape(n, n)
-        for f in true:
-            p = self.place[f]
-            if p[0] == "pair":
-                i, j = p[1], p[2]
-            elif p[0] == "L":
-                i, j = p[1], nR + p[1]
-            elif p[0] == "R":
-                i, j = nL + p[1], p[1]
-            else:
-                continue
-            keep = wv[f]
-            C[i, :] = NEG
-            C[:, j] = NEG
-            C[i, j] = keep
-        try:
-            rows, cols = linear_sum_assignment(C, maximize=True)
-        except ValueError:  # no assignment with these features forced
-            return None
-        cells = rows * n + cols
-        if not np.isfinite(flat[cells]).all():
-            return None
-        bits = np.zeros(F + 2, dtype=bool)
+        lam = np.zeros(F) if hands else None
+        for rnd in range(HAND_ROUNDS + 1):
+            if hands:
+                half = wv[:F] / 2
+                wv[F + 2 : 2 * F + 2] = half + lam
+                wv[2 * F + 2 :] = half - lam
+            flat = wv[self._src]
+            if self._amo_cells.size:
+                flat[self._amo_cells] = np.maximum(flat[self._amo_cells], 0.0)
+            C = flat.reshape(n, n)
+            for f in true:
+                for i, j, source in self._force[f]:
+                    keep = wv[source]
+                    C[i, :] = NEG
+                    C[:, j] = NEG
+                    C[i, j] = keep
+            try:
+                rows, cols = linear_sum_assignment(C, maximize=True)
+            except ValueError:  # no assignment with these features forced
+                return None
+            cells = rows * n + cols
+            if not np.isfinite(flat[cells]).all():
+                return None
+            if not hands or rnd == HAND_ROUNDS or not _hand_step(self._src[cells], F, w, lam):
+                break
+        bits = np.zeros(wv.shape[0], dtype=bool)
         bits[self._src[cells]] = True
+        if hands:
+            bits[:F] |= bits[F + 2 : 2 * F + 2] | bits[2 * F + 2 :]
         if self._amo_cells.size:  # an at-most-one group's half-edge at weight <= 0 is "none"
             f_amo = self._src[self._amo_cells]
             bits[f_amo] &= wv[f_amo] > 0
@@ -311,7 +409,9 @@ class MatchingRoute:
             bits[self._free] = wv[self._free] > 0
         if true:
             bits[list(true)] = True
-        return float(w[bits].sum()), bits
+        if not hands:
+            return float(w[bits].sum()), bits
+        return float(flat[cells].sum() + w[bits & self._outside].sum()), bits
 
     def _violation(self, bits: np.ndarray) -> list[tuple[frozenset[int], frozenset[int]]] | None:
         """None when `bits` satisfies every check, else the children's (extra true, extra false)."""
@@ -367,6 +467,22 @@ class MatchingRoute:
                     heapq.heappush(heap, (-node[0], tick, t, f, node[1]))
                     tick += 1
         return None
+
+
+def _hand_step(sources: np.ndarray, F: int, w: np.ndarray, lam: np.ndarray) -> bool:
+    """Move the split of every hand whose halves disagree; False when none does. `sources`: the
+    chosen cells' sources. A member whose row-side half is chosen without its column-side half
+    moves `HAND_STEP * |w|` from the former to the latter, and the other way round."""
+    halves = (sources[sources >= F + 2] - F - 2).tolist()  # row sides 0..F-1, column sides F..2F-1
+    row_side = {h for h in halves if h < F}
+    col_side = {h - F for h in halves if h >= F}
+    if row_side == col_side:
+        return False
+    for p in row_side - col_side:
+        lam[p] -= HAND_STEP * abs(w[p])
+    for q in col_side - row_side:
+        lam[q] += HAND_STEP * abs(w[q])
+    return True
 
 
 def _split_all_true(features: list[int]) -> list[tuple[frozenset[int], frozenset[int]]]:

@@ -20,7 +20,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from fss_sat.samplers.base import distinct_weights
-from fss_sat.samplers.matching import NEG, MatchingRoute
+from fss_sat.samplers.matching import HAND_ROUNDS, HAND_STEP, NEG, MatchingRoute
 
 #: a frame whose root breaks a check with more children than this is left to the next route
 EXPAND_MAX_CHILDREN = 64
@@ -44,8 +44,7 @@ class RootBatch:
     def __init__(self, route: MatchingRoute) -> None:
         route._prepare()
         self.route = route
-        F, nL, nR = route.F, route.nL, route.nR
-        self.n = n = nL + nR
+        F = route.F
         true0 = [f for f, v in route.fixed.items() if v]  # in `MatchingRoute.solve`'s order
         self._true_set = frozenset(true0)
         self._false_set = frozenset(f for f, v in route.fixed.items() if not v)
@@ -55,25 +54,30 @@ class RootBatch:
         self._splits: list | None = None  # `_group_splits`, built on first use
         if not self.simple:
             return
+        self.n = n = route._n
+        self.hands = bool(route._hands)
+        # per hand: its row and column, and which member each column / row stands for (-1: none)
+        self.hand_maps: list[tuple[int, int, np.ndarray, np.ndarray]] = []
+        base = route.nL + route.nR
+        for h, (pairs, _, _) in enumerate(route._hands):
+            by_col = np.full(n, -1, dtype=np.int64)
+            by_row = np.full(n, -1, dtype=np.int64)
+            for f, i, j in pairs:
+                by_col[j] = f
+                by_row[i] = f
+            self.hand_maps.append((base + h, base + h, by_col, by_row))
+        self._group_splits()  # built now: `solve` only reads it, from any thread
         # the forced-true features rewrite cells exactly as `_relaxation_simple` does, in its
         # order (a frozenset's iteration order): their rows and columns to -inf, their cell kept
         src = route._src.reshape(n, n).copy()
         touched = np.zeros((n, n), dtype=bool)
         for f in self._true_set:
-            p = route.place[f]
-            if p[0] == "pair":
-                i, j = p[1], p[2]
-            elif p[0] == "L":
-                i, j = p[1], nR + p[1]
-            elif p[0] == "R":
-                i, j = nL + p[1], p[1]
-            else:
-                continue
-            src[i, :] = F
-            src[:, j] = F
-            touched[i, :] = True
-            touched[:, j] = True
-            src[i, j] = f
+            for i, j, source in route._force[f]:
+                src[i, :] = F
+                src[:, j] = F
+                touched[i, :] = True
+                touched[:, j] = True
+                src[i, j] = source
         self.src = src.ravel()
         amo = route._amo_cells
         self.amo = amo[~touched.ravel()[amo]] if amo.size else amo  # cells floored at 0 before forcing
@@ -96,22 +100,18 @@ class RootBatch:
             to_cell[np.arange(len(members)), tails * m + heads] = 1.0
             self.relations.append((members, to_cell, m))
 
-        # where each feature's cell is, for the children's forced features
-        self.cell_ij = np.full((F, 2), -1, dtype=np.int64)
+        # per feature, the (up to two) cells that force it true and their kept values' sources
+        self.force = np.full((F, 2, 3), -1, dtype=np.int64)
         for f in range(F):
-            p = route.place[f]
-            if p[0] == "pair":
-                self.cell_ij[f] = (p[1], p[2])
-            elif p[0] == "L":
-                self.cell_ij[f] = (p[1], nR + p[1])
-            elif p[0] == "R":
-                self.cell_ij[f] = (nL + p[1], p[1])
+            for k, cell in enumerate(route._force[f]):
+                self.force[f, k] = cell
 
     # ------------------------------------------------------------------ relaxations
     def _weights(self, W: np.ndarray) -> np.ndarray:
-        """`[w, -inf, 0]` per frame, the fixed-false features at -inf (`_relaxation_simple`'s `wv`)."""
+        """`[w, -inf, 0]` per frame, then with hands two halves of w (set per round by
+        `_relax`), the fixed-false features at -inf (`_relaxation_simple`'s `wv`)."""
         N, F = W.shape
-        wv = np.empty((N, F + 2))
+        wv = np.empty((N, 3 * F + 2 if self.hands else F + 2))
         wv[:, :F] = W
         wv[:, F] = NEG
         wv[:, F + 1] = 0.0
@@ -119,25 +119,22 @@ class RootBatch:
             wv[:, self.false0] = NEG
         return wv
 
-    def _relax(self, wv: np.ndarray, forced: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(bits `N x F`, feasible `N`) of the assignment relaxation of every row of `wv`, the
-        fixed features forced, and with `forced = (rows, features)` those features forced true
-        (their row and column to -inf, their cell kept, after the at-most-one floor)."""
-        N = wv.shape[0]
-        F, n = self.route.F, self.n
+    def _assign(self, wv: np.ndarray, forced: tuple[np.ndarray, np.ndarray] | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(costs `N x n*n` after forcing, chosen cells `N x n`, feasible `N`) of each row."""
+        N, n = wv.shape[0], self.n
         flat = np.take(wv, self.src, axis=1)
         if self.amo.size:
             flat[:, self.amo] = np.maximum(flat[:, self.amo], 0.0)
         C = flat.reshape(N, n, n)
         if forced is not None and forced[0].size:
-            rows, feats = forced
-            ij = self.cell_ij[feats]
-            cell = ij[:, 0] >= 0  # a free feature has no cell
-            rows, feats, ij = rows[cell], feats[cell], ij[cell]
-            keep = wv[rows, feats]
-            C[rows, ij[:, 0], :] = NEG
-            C[rows, :, ij[:, 1]] = NEG
-            C[rows, ij[:, 0], ij[:, 1]] = keep
+            for k in range(2):  # a feature's first cell, then its second (a hand member's halves)
+                cell = self.force[forced[1], k]
+                has = cell[:, 0] >= 0  # a free feature has no cell
+                rows, cell = forced[0][has], cell[has]
+                keep = wv[rows, cell[:, 2]]
+                C[rows, cell[:, 0], :] = NEG
+                C[rows, :, cell[:, 1]] = NEG
+                C[rows, cell[:, 0], cell[:, 1]] = keep
         cols = np.zeros((N, n), dtype=np.int64)
         feasible = np.ones(N, dtype=bool)
         lsa = linear_sum_assignment
@@ -148,9 +145,57 @@ class RootBatch:
                 feasible[r] = False
         cells = cols + np.arange(n) * n
         feasible &= np.isfinite(np.take_along_axis(flat, cells, axis=1)).all(axis=1)
-        bits = np.zeros((N, F + 2), dtype=bool)
-        np.put_along_axis(bits, self.src[cells], True, axis=1)
+        return flat, cells, feasible
+
+    def _relax(self, wv: np.ndarray, forced: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(bits `N x F`, feasible `N`, bound `N`) of the assignment relaxation of every row of
+        `wv` (`_weights`; forced-false features already at -inf), the fixed features forced,
+        and with `forced = (rows, features)` those features forced true (their rows and columns
+        to -inf, their cells kept, after the at-most-one floor). With hands, the rounds of
+        `MatchingRoute._relaxation_simple`, row by row the same numbers."""
+        N = wv.shape[0]
+        F = self.route.F
         route = self.route
+        lam = np.zeros((N, F)) if self.hands else None
+        active = np.arange(N)
+        flat = np.empty((N, self.n * self.n))
+        cells = np.zeros((N, self.n), dtype=np.int64)
+        feasible = np.ones(N, dtype=bool)
+        for rnd in range(HAND_ROUNDS + 1):
+            if self.hands:
+                half = wv[active, :F] / 2
+                wv[active, F + 2 : 2 * F + 2] = half + lam[active]
+                wv[active, 2 * F + 2 :] = half - lam[active]
+            sub = None
+            if forced is not None and forced[0].size:
+                pos = np.full(N, -1, dtype=np.int64)
+                pos[active] = np.arange(active.size)
+                keep = pos[forced[0]] >= 0
+                sub = (pos[forced[0][keep]], forced[1][keep])
+            f_a, c_a, ok_a = self._assign(wv[active], sub)
+            flat[active], cells[active], feasible[active] = f_a, c_a, ok_a
+            if not self.hands or rnd == HAND_ROUNDS:
+                break
+            moved = np.zeros(active.size, dtype=bool)
+            cols = c_a - np.arange(self.n) * self.n
+            for h_row, h_col, by_col, by_row in self.hand_maps:
+                m_col = by_col[cols[:, h_row]]  # the member whose column-side half the hand row took
+                m_row = by_row[np.argmax(cols == h_col, axis=1)]  # the one whose row-side half took the hand column
+                off = (m_col != m_row) & ok_a
+                if not off.any():
+                    continue
+                moved |= off
+                r, q = np.flatnonzero(off & (m_row >= 0)), np.flatnonzero(off & (m_col >= 0))
+                lam[active[r], m_row[r]] -= HAND_STEP * np.abs(wv[active[r], m_row[r]])
+                lam[active[q], m_col[q]] += HAND_STEP * np.abs(wv[active[q], m_col[q]])
+            if not moved.any():
+                break
+            active = active[moved]
+        value = np.take_along_axis(flat, cells, axis=1)
+        bits = np.zeros((N, wv.shape[1]), dtype=bool)
+        np.put_along_axis(bits, self.src[cells], True, axis=1)
+        if self.hands:
+            bits[:, :F] |= bits[:, F + 2 : 2 * F + 2] | bits[:, 2 * F + 2 :]
         if self.f_amo.size:  # an at-most-one group's half-edge at weight <= 0 is "none"
             bits[:, self.f_amo] &= wv[:, self.f_amo] > 0
         if route._free.size:
@@ -159,7 +204,10 @@ class RootBatch:
             bits[:, self.true0] = True
         if forced is not None and forced[0].size:
             bits[forced[0], forced[1]] = True
-        return bits[:, :F], feasible
+        bits = bits[:, :F]
+        outside = np.where(bits & route._outside, wv[:, :F], 0.0).sum(axis=1)
+        bound = np.where(feasible, np.where(np.isfinite(value), value, 0.0).sum(axis=1) + outside, -np.inf)
+        return bits, feasible, bound
 
     def _bad_groups(self, bits: np.ndarray) -> np.ndarray:
         """`N x G`: the groups left out of the relaxation that each row breaks."""
@@ -208,7 +256,7 @@ class RootBatch:
             bits = np.zeros((1, F), dtype=bool) if node is None else node[1][None, :]
             ok = feasible & (route._violation(bits[0]) is None)
         else:
-            bits, feasible = self._relax(wv)
+            bits, feasible, _ = self._relax(wv)
             ok = feasible & self.valid(bits)
         out[ok] = bits[ok]
         solved[:] = ok
@@ -291,8 +339,7 @@ class RootBatch:
         fp = np.concatenate(falses)
         wk[fp[:, 0], fp[:, 1]] = NEG
         tp = np.concatenate(trues)
-        bits, feasible = self._relax(wk, (tp[:, 0], tp[:, 1]))
-        bound = np.where(feasible, (W[frame] * bits).sum(axis=1), -np.inf)
+        bits, feasible, bound = self._relax(wk, (tp[:, 0], tp[:, 1]))
         # each frame's best child: the largest bound, the first of equal ones
         starts = np.flatnonzero(np.r_[True, frame[1:] != frame[:-1]])
         best_bound = np.maximum.reduceat(bound, starts)

@@ -52,7 +52,6 @@ from fss_sat.samplers.base import MaxSatResult, Sampler, at_threshold, distinct_
 from fss_sat.samplers.tiers import (
     AUTO_BANS_PER_FRAME,
     MATCHING_BATCH_MIN_NODES,
-    MATCHING_EXPAND_MIN_NODES,
     MATCHING_MAX_NODES,
     MATCHING_ONE_FRAME_MIN_NODES,
     MATCHING_ONE_FRAME_NODES,
@@ -447,7 +446,7 @@ class MaxSatSampler(Sampler):
                 # a big circuit's pass costs more than the batched root relaxation: the frames
                 # whose root is a valid state (optimal, with its proof) skip the circuit
                 rest = ~distinct_weights(W)
-                roots, solved = self._roots.solve(W[~rest], expand=self._circuit.n_nodes > MATCHING_EXPAND_MIN_NODES)
+                roots, solved = self._roots.solve(W[~rest])
                 out[~rest] = roots
                 rest[np.flatnonzero(~rest)[~solved]] = True
             if rest.any():

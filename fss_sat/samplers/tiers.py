@@ -39,18 +39,14 @@ MATCHING_MAX_NODES = 64
 MATCHING_ONE_FRAME_MIN_NODES = 500
 MATCHING_ONE_FRAME_NODES = 8
 #: A batch on a circuit of more than `MATCHING_BATCH_MIN_NODES` nodes first takes the matching
-#: route's root relaxation for all its frames at once (`fss_sat.samplers.matching_batch`); the
-#: frames it does not prove go through the circuit. Measured per frame in batches of 200 noisy
-#: frames, circuit alone / root first: blocksworld 6 (6,844 nodes) 0.018 / 0.025 ms, blocksworld
-#: 8 (85,806 nodes) 0.176 / 0.033 ms.
+#: route for all its frames at once (`fss_sat.samplers.matching_batch`: the root relaxation,
+#: then one level below it for the frames the root leaves); the frames it does not prove go
+#: through the circuit. Measured per frame in batches of 200 noisy frames, circuit alone / root
+#: first: blocksworld 6 (6,844 nodes) 0.018 / 0.025 ms, blocksworld 8 (85,806 nodes) 0.176 /
+#: 0.033 ms. With the hand row and column (`MatchingRoute._hand_groups`) the root proves 94% of
+#: blocksworld 8's noisy frames, 90% at 10 blocks, 85% at 12, and the level below 99.6%, 98.6%
+#: and 97.1%: the level costs less than a circuit pass on the few frames left.
 MATCHING_BATCH_MIN_NODES = 20_000
-#: Frames whose batched root breaks a check get one more batched level (their children,
-#: `RootBatch._expand`) where there is no circuit, or a circuit past this many nodes. Measured on
-#: 1,000 noisy frames, share proven at the root / after the level, ms a frame: blocksworld 8
-#: 0.81 / 0.99, 0.008 / 0.027; 10: 0.79 / 0.98, 0.011 / 0.043; 12: 0.72 / 0.96, 0.014 / 0.073. A
-#: frame left after the root costs the circuit about 0.05 ms at 85,806 nodes (less than its
-#: children) and 0.56 ms at 1.1M, and the per-frame branch and bound about 0.36 ms.
-MATCHING_EXPAND_MIN_NODES = 250_000
 MATCHING_TRIAL = 16  # frames before the tier may be judged not to pay (`MaxSatSampler._matching_pays`)
 SOLVED_CACHE = 1024  # frames answered from memory per fitted sampler, by their integer weights
 PORTFOLIO_MAX_NODES = 200_000
