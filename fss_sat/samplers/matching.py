@@ -9,6 +9,16 @@ kept group an edge to that group's filler, fillers pairing up at no cost. scipy'
 `linear_sum_assignment` solves it exactly in microseconds. Its optimum bounds the true MAP,
 since every valid state is an assignment.
 
+A left-out group whose members are all pair features (rows distinct, columns distinct), with
+at most one free feature, is a *hand* (`_hand_groups`): one more row and column. A member at
+(i, j) leaves its cell for (i, hand column) and (hand row, j), each at half its weight, and
+the free member sits where the hand row meets the hand column. Blocksworld's `holding(x)` is
+in three groups (what x stands on, what stands on x, the hand), so without this its hand group
+was left out and broke most roots. When a hand's halves name different members, up to
+`HAND_ROUNDS` more assignments move weight from the lone halves to their partners. Every split
+gives a bound, and the bound is the assignment's value. Two disagreeing halves set both
+members, which breaks the hand's group, a check, so such a state is never accepted.
+
 The solution is checked against every constraint (the groups left out, fixed atoms,
 acyclicity, nand). If it breaks one, the node is split so that every valid state stays in
 exactly one child: a cycle `e1..ek` into "e1 false", "e1 true, e2 false", and so on; a group

@@ -7,11 +7,13 @@ run once for the batch: one gather builds every frame's cost matrix, one gather 
 assignment, and the groups the relaxation left out are counted for all frames together. Only
 the assignment itself is solved frame by frame.
 
-The answer is the root's: a frame whose root assignment is a valid state is solved (that
-state is optimal, since the relaxation's optimum bounds every valid state's score), and it is
-the state `MatchingRoute.solve` returns for that frame alone, because the cost matrices are
-built value for value as it builds them. Frames whose root breaks a constraint are returned
-unsolved, for the caller's next exact route (the branch and bound, the circuit, the solver).
+The rounds that re-balance a hand's halves (`MatchingRoute._relaxation_simple`) run here too,
+row by row on the same numbers. A frame whose root assignment is a valid state is solved:
+that state is optimal, since the relaxation's optimum bounds every valid state's score. It is
+also the state `MatchingRoute.solve` returns for that frame alone, because the cost matrices
+are built value for value as it builds them. A frame whose root breaks a constraint gets one
+more level (`RootBatch._expand`), and what that does not prove is returned unsolved, for the
+caller's next exact route (the branch and bound, the circuit, the solver).
 """
 
 from __future__ import annotations
