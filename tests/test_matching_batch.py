@@ -178,3 +178,31 @@ def test_compiled_fallback_keeps_the_matching_tier():
     with pytest.warns(RuntimeWarning, match="falls back"):
         c = CompiledSampler(t, config=CompileConfig(max_nodes=10)).fit()
     assert c.fallback_.portfolio == "no-circuit" and c.fallback_._matching is not None
+
+
+@pytest.mark.oracle
+def test_the_hand_is_held_exactly_whatever_the_rounds(monkeypatch):
+    """Blocksworld's hand (`holding(x)`, `handempty`) is a row and a column of the assignment;
+    any number of re-balancing rounds gives optimal states only, and more rounds prove more."""
+    from fss_sat.samplers import matching, matching_batch
+
+    t = task("blocksworld", "p04")
+    P = np.concatenate([_noisy_views(t, 200, 18), frames(t.n_features, np.random.default_rng(18))])
+    W = MaxSatSampler(t).fit().integer_weights(P).astype(float)
+    best = ExactSampler(t).predict(P)
+    S = space("blocksworld", "p04")
+    counts = {}
+    for rounds in (0, 1, 2, 5):
+        monkeypatch.setattr(matching, "HAND_ROUNDS", rounds)
+        monkeypatch.setattr(matching_batch, "HAND_ROUNDS", rounds)
+        route, batch = _route(t)
+        hand = [h for h in route._hands if h[1] is not None]
+        assert len(hand) == 1 and t.features[hand[0][1]] == "handempty()" and hand[0][2]
+        assert sorted(t.features[f] for f, _, _ in hand[0][0]) == [f"holding({b})" for b in "abcd"]
+        got, solved = batch.solve(W, expand=False)
+        assert S.contains_many(got[solved]).all()
+        assert np.array_equal((W * got)[solved].sum(axis=1), (W * best)[solved].sum(axis=1))
+        for k in np.flatnonzero(solved)[:40]:
+            assert np.array_equal(got[k], route.solve(W[k], max_nodes=1)), k
+        counts[rounds] = int(solved.sum())
+    assert counts[0] <= counts[2] <= counts[5] and counts[0] < counts[5], counts

@@ -238,6 +238,8 @@ class MatchingRoute:
                     break
             else:
                 members = set(c.members)
+                if len(hands) >= self.nL + self.nR:  # at most twice the rows: the assignment grows as n^3
+                    break
                 if (len(free) <= 1 and pairs and members.isdisjoint(used) and members.isdisjoint(fixed_true)
                         and len({i for _, i, _ in pairs}) == len(pairs) == len({j for _, _, j in pairs})):
                     hands.append((pairs, free[0] if free else None, c.kind == "eo"))
