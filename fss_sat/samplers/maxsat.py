@@ -467,7 +467,11 @@ class MaxSatSampler(Sampler):
                 hits[r] = hit
         todo = np.array([r for r in range(N) if r not in hits], dtype=np.int64)
         by_root = np.zeros(N, dtype=bool)
-        if todo.size and self._roots is not None and self._matching_pays():
+        # a batch takes the batched matching route first; a frame alone goes straight to the
+        # per-frame branch and bound, which explores its nodes lazily (blocksworld 12: 0.14
+        # against 0.27 ms a frame on average). Both are exact; on a frame of distinct weights
+        # they could break a tie between two optimal states differently
+        if todo.size > 1 and self._roots is not None and self._matching_pays():
             roots, solved = self._roots.solve(W[todo])  # optimal where solved, with its proof
             by_root[todo[solved]] = True
             out[todo[solved]] = roots[solved]
