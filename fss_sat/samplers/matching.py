@@ -9,15 +9,8 @@ kept group an edge to that group's filler, fillers pairing up at no cost. scipy'
 `linear_sum_assignment` solves it exactly in microseconds. Its optimum bounds the true MAP,
 since every valid state is an assignment.
 
-A left-out group whose members are all pair features (rows distinct, columns distinct), with
-at most one free feature, is a *hand* (`_hand_groups`): one more row and column. A member at
-(i, j) leaves its cell for (i, hand column) and (hand row, j), each at half its weight, and
-the free member sits where the hand row meets the hand column. Blocksworld's `holding(x)` is
-in three groups (what x stands on, what stands on x, the hand), so without this its hand group
-was left out and broke most roots. When a hand's halves name different members, up to
-`HAND_ROUNDS` more assignments move weight from the lone halves to their partners. Every split
-gives a bound, and the bound is the assignment's value. Two disagreeing halves set both
-members, which breaks the hand's group, a check, so such a state is never accepted.
+A left-out group of pair features (blocksworld's hand) gets one more row and column of the
+assignment: `fss_sat.samplers.matching_hands`.
 
 The solution is checked against every constraint (the groups left out, fixed atoms,
 acyclicity, nand). If it breaks one, the node is split so that every valid state stays in
@@ -42,12 +35,9 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment  # this module loads with a fitted sampler's tier only
 
 from fss_sat.constraints.base import Constraint, edge_of
+from fss_sat.samplers.matching_hands import HAND_ROUNDS, Hand, hand_groups, hand_step, with_hands
 
 NEG = -np.inf
-#: extra assignments per node while a hand's two halves name different members, and the share
-#: of a member's weight its disagreeing half gives up each time (`_hand_step`)
-HAND_ROUNDS = 2
-HAND_STEP = 0.5
 SUPPORTED = ("fixed_false", "fixed_true", "mutex", "at_most_one", "exactly_one", "nand", "acyclic")
 
 
@@ -204,9 +194,11 @@ class MatchingRoute:
                     src[r, c] = feats[0] if feats else (self.F if exact else self.F + 1)
                     if feats and not exact:
                         amo.append(r * n + c)
-            self._hands = self._hand_groups()
+            fixed_true = {f for f, v in self.fixed.items() if v}
+            self._hands: list[Hand] = hand_groups(self._groups, self.place, fixed_true, nL + nR)
             if self._hands:
-                src, amo = self._with_hands(src, amo)
+                src, amo, in_hands = with_hands(src, amo, self._hands, self.F)
+                self._free = np.array([f for f in self.free if f not in in_hands], dtype=np.int64)
             self._n = src.shape[0]
             self._src = src.ravel()
             self._amo_cells = np.array(amo, dtype=np.int64)
@@ -216,63 +208,6 @@ class MatchingRoute:
             outside[(self._src[self._src >= self.F + 2] - self.F - 2) % self.F] = False
             self._outside = outside
         self._ready = True
-
-    def _hand_groups(self) -> list[tuple[list[tuple[int, int, int]], int | None, bool]]:
-        """Left-out groups the assignment can hold with one more row and column (a *hand*):
-        every member a pair feature (its rows distinct, its columns distinct) but at most one
-        free feature, no member in another hand, none fixed true. Blocksworld's hand:
-        `holding(x)` is the pair (what x stands on, what stands on x), `handempty` the free one.
-        Each as (pair members (feature, row, column), the free member or None, exact)."""
-        hands = []
-        used: set[int] = set()
-        fixed_true = {f for f, v in self.fixed.items() if v}
-        for c in self._groups:
-            pairs, free = [], []
-            for f in c.members:
-                p = self.place[f]
-                if p[0] == "pair":
-                    pairs.append((f, p[1], p[2]))
-                elif p[0] == "free":
-                    free.append(f)
-                else:
-                    break
-            else:
-                members = set(c.members)
-                if len(hands) >= self.nL + self.nR:  # at most twice the rows: the assignment grows as n^3
-                    break
-                if (len(free) <= 1 and pairs and members.isdisjoint(used) and members.isdisjoint(fixed_true)
-                        and len({i for _, i, _ in pairs}) == len(pairs) == len({j for _, _, j in pairs})):
-                    hands.append((pairs, free[0] if free else None, c.kind == "eo"))
-                    used |= members
-        return hands
-
-    def _with_hands(self, src: np.ndarray, amo: list[int]) -> tuple[np.ndarray, list[int]]:
-        """The cost sources with a row and a column per hand: a pair member m at (i, j) leaves
-        its cell for (i, hand column) and (hand row, j), each at half its weight (source
-        `F + 2 + m`); the hand row meets the hand column at the free member's weight (or at 0
-        for an at-most-one hand, -inf for an exactly-one hand without one). Every valid state
-        is an assignment of the same score, so the bound holds; an assignment whose two halves
-        name different members sets both, which breaks the hand's group (a check)."""
-        n, F, H = src.shape[0], self.F, len(self._hands)
-        out = np.full((n + H, n + H), F, dtype=np.int64)
-        out[:n, :n] = src
-        amo_cells = [(c // n) * (n + H) + c % n for c in amo]
-        free_hand = set()
-        for h, (pairs, free, exact) in enumerate(self._hands):
-            r = c = n + h
-            for f, i, j in pairs:
-                out[i, j] = F
-                out[i, c] = F + 2 + f  # the half on the row's side
-                out[r, j] = 2 * F + 2 + f  # the half on the column's side
-            if free is not None:
-                out[r, c] = free
-                free_hand.add(free)
-                if not exact:
-                    amo_cells.append(r * (n + H) + c)
-            else:
-                out[r, c] = F if exact else F + 1
-        self._free = np.array([f for f in self.free if f not in free_hand], dtype=np.int64)
-        return out, amo_cells
 
     def _force_cells(self) -> dict[int, list[tuple[int, int, int]]]:
         """Per feature, the cells that force it true, each with the source of its kept value."""
@@ -374,7 +309,7 @@ class MatchingRoute:
 
         With hands, a member's two halves start at half its weight each; while a hand's halves
         name different members (up to `HAND_ROUNDS` more times) the row-side half of the one
-        and the column-side half of the other give up weight to their partners (`_hand_step`)
+        and the column-side half of the other give up weight to their partners (`hand_step`)
         and the assignment is solved again. Every split is a bound, so any round's is."""
         F = self.F
         n = self._n
@@ -407,7 +342,7 @@ class MatchingRoute:
             cells = rows * n + cols
             if not np.isfinite(flat[cells]).all():
                 return None
-            if not hands or rnd == HAND_ROUNDS or not _hand_step(self._src[cells], F, w, lam):
+            if not hands or rnd == HAND_ROUNDS or not hand_step(self._src[cells], F, w, lam):
                 break
         bits = np.zeros(wv.shape[0], dtype=bool)
         bits[self._src[cells]] = True
@@ -479,22 +414,6 @@ class MatchingRoute:
                     heapq.heappush(heap, (-node[0], tick, t, f, node[1]))
                     tick += 1
         return None
-
-
-def _hand_step(sources: np.ndarray, F: int, w: np.ndarray, lam: np.ndarray) -> bool:
-    """Move the split of every hand whose halves disagree; False when none does. `sources`: the
-    chosen cells' sources. A member whose row-side half is chosen without its column-side half
-    moves `HAND_STEP * |w|` from the former to the latter, and the other way round."""
-    halves = (sources[sources >= F + 2] - F - 2).tolist()  # row sides 0..F-1, column sides F..2F-1
-    row_side = {h for h in halves if h < F}
-    col_side = {h - F for h in halves if h >= F}
-    if row_side == col_side:
-        return False
-    for p in row_side - col_side:
-        lam[p] -= HAND_STEP * abs(w[p])
-    for q in col_side - row_side:
-        lam[q] += HAND_STEP * abs(w[q])
-    return True
 
 
 def _split_all_true(features: list[int]) -> list[tuple[frozenset[int], frozenset[int]]]:

@@ -22,7 +22,8 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from fss_sat.samplers.base import distinct_weights
-from fss_sat.samplers.matching import HAND_ROUNDS, HAND_STEP, NEG, MatchingRoute
+from fss_sat.samplers.matching import NEG, MatchingRoute
+from fss_sat.samplers.matching_hands import HAND_ROUNDS, HAND_STEP
 
 #: a frame whose root breaks a check with more children than this is left to the next route
 EXPAND_MAX_CHILDREN = 64

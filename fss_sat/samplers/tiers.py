@@ -43,7 +43,7 @@ MATCHING_ONE_FRAME_NODES = 8
 #: then one level below it for the frames the root leaves); the frames it does not prove go
 #: through the circuit. Measured per frame in batches of 200 noisy frames, circuit alone / root
 #: first: blocksworld 6 (6,844 nodes) 0.018 / 0.025 ms, blocksworld 8 (85,806 nodes) 0.176 /
-#: 0.033 ms. With the hand row and column (`MatchingRoute._hand_groups`) the root proves 94% of
+#: 0.033 ms. With the hand row and column (`fss_sat.samplers.matching_hands`) the root proves 94% of
 #: blocksworld 8's noisy frames, 90% at 10 blocks, 85% at 12, and the level below 99.6%, 98.6%
 #: and 97.1%: the level costs less than a circuit pass on the few frames left.
 MATCHING_BATCH_MIN_NODES = 20_000
