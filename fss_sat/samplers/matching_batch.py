@@ -54,13 +54,13 @@ class RootBatch:
         self.false0 = np.array(sorted(f for f, v in route.fixed.items() if not v), dtype=np.int64)
         self.true0 = np.array(sorted(true0), dtype=np.int64)
         self.simple = route._simple
-        self._splits: list | None = None  # `_group_splits`, built on first use
         if not self.simple:
             return
         self.n = n = route._n
         self.hands = bool(route._hands)
-        # per hand: its row and column, and which member each column / row stands for (-1: none)
-        self.hand_maps: list[tuple[int, int, np.ndarray, np.ndarray]] = []
+        # per hand: its row (and column: the same index), and which member each column / row
+        # stands for (-1: none)
+        self.hand_maps: list[tuple[int, np.ndarray, np.ndarray]] = []
         base = route.nL + route.nR
         for h, (pairs, _, _) in enumerate(route._hands):
             by_col = np.full(n, -1, dtype=np.int64)
@@ -68,8 +68,8 @@ class RootBatch:
             for f, i, j in pairs:
                 by_col[j] = f
                 by_row[i] = f
-            self.hand_maps.append((base + h, base + h, by_col, by_row))
-        self._group_splits()  # built now: `solve` only reads it, from any thread
+            self.hand_maps.append((base + h, by_col, by_row))
+        self._splits = self._group_splits()  # `solve` only reads it, from any thread
         # the forced-true features rewrite cells exactly as `_relaxation_simple` does, in its
         # order (a frozenset's iteration order): their rows and columns to -inf, their cell kept
         src = route._src.reshape(n, n).copy()
@@ -181,9 +181,9 @@ class RootBatch:
                 break
             moved = np.zeros(active.size, dtype=bool)
             cols = c_a - np.arange(self.n) * self.n
-            for h_row, h_col, by_col, by_row in self.hand_maps:
-                m_col = by_col[cols[:, h_row]]  # the member whose column-side half the hand row took
-                m_row = by_row[np.argmax(cols == h_col, axis=1)]  # the one whose row-side half took the hand column
+            for hand, by_col, by_row in self.hand_maps:
+                m_col = by_col[cols[:, hand]]  # the member whose column-side half the hand row took
+                m_row = by_row[np.argmax(cols == hand, axis=1)]  # the one whose row-side half took the hand column
                 off = (m_col != m_row) & ok_a
                 if not off.any():
                     continue
@@ -275,23 +275,21 @@ class RootBatch:
     def _group_splits(self) -> list[tuple[int, np.ndarray, np.ndarray] | None]:
         """Per left-out group: (children, (child, feature) pairs forced true, pairs forced
         false) of its split by members, the children that hold no valid state (against the
-        fixed features) left out; None past `EXPAND_MAX_CHILDREN` children. Built once."""
-        if self._splits is None:
-            out: list[tuple[int, np.ndarray, np.ndarray] | None] = []
-            for g in self.route._groups:
-                members = g.members
-                split = [((m,), tuple(x for x in members if x != m)) for m in members]
-                if g.kind == "amo":
-                    split.append(((), members))
-                split = [(t, f) for t, f in split if not (self._false_set.intersection(t) or self._true_set.intersection(f))]
-                if not split or len(split) > EXPAND_MAX_CHILDREN:
-                    out.append(None)
-                    continue
-                t_pairs = np.array([(j, x) for j, (t, _) in enumerate(split) for x in t], dtype=np.int64).reshape(-1, 2)
-                f_pairs = np.array([(j, x) for j, (_, f) in enumerate(split) for x in f], dtype=np.int64).reshape(-1, 2)
-                out.append((len(split), t_pairs, f_pairs))
-            self._splits = out
-        return self._splits
+        fixed features) left out; None past `EXPAND_MAX_CHILDREN` children."""
+        out: list[tuple[int, np.ndarray, np.ndarray] | None] = []
+        for g in self.route._groups:
+            members = g.members
+            split = [((m,), tuple(x for x in members if x != m)) for m in members]
+            if g.kind == "amo":
+                split.append(((), members))
+            split = [(t, f) for t, f in split if not (self._false_set.intersection(t) or self._true_set.intersection(f))]
+            if not split or len(split) > EXPAND_MAX_CHILDREN:
+                out.append(None)
+                continue
+            t_pairs = np.array([(j, x) for j, (t, _) in enumerate(split) for x in t], dtype=np.int64).reshape(-1, 2)
+            f_pairs = np.array([(j, x) for j, (_, f) in enumerate(split) for x in f], dtype=np.int64).reshape(-1, 2)
+            out.append((len(split), t_pairs, f_pairs))
+        return out
 
     def _expand(self, W: np.ndarray, wv: np.ndarray, roots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """One level below each frame's root: its children, solved together.
@@ -306,7 +304,7 @@ class RootBatch:
         route = self.route
         N, F = W.shape
         bad = self._bad_groups(roots)
-        splits = self._group_splits()
+        splits = self._splits
         frames: list[np.ndarray] = []  # per frame: its children's frame index
         trues: list[np.ndarray] = []  # (child, feature) forced true
         falses: list[np.ndarray] = []  # (child, feature) forced false
